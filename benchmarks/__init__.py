@@ -1,0 +1,1 @@
+"""Experiments, leaderboard and speed measurements for lfd-env (console script ``lfd-bench``)."""

@@ -1,0 +1,73 @@
+"""What every benchmark result states: versions, machine, command, time."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import importlib.metadata as _md
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+_PACKAGES = ("lfd-env", "mujoco", "gymnasium", "numpy", "scipy", "cvxpy", "clarabel",
+             "stable-baselines3", "torch", "pycpd")
+
+
+def versions() -> dict[str, str]:
+    """Installed versions of the packages a result depends on (missing ones omitted)."""
+    out = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = _md.version(name)
+        except _md.PackageNotFoundError:
+            pass
+    return out
+
+
+def machine() -> dict[str, Any]:
+    """The machine a result was measured on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "system": platform.platform()}
+
+
+def header() -> dict[str, Any]:
+    """Metadata block written at the top of every result file."""
+    return {
+        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "versions": versions(),
+        "machine": machine(),
+    }
+
+
+def results_dir() -> Path:
+    """``benchmarks/results`` in a source checkout, else ``./lfd_bench_results``."""
+    here = Path(__file__).resolve().parent / "results"
+    if here.parent.joinpath("__init__.py").exists() and os.access(here.parent, os.W_OK):
+        here.mkdir(exist_ok=True)
+        return here
+    out = Path.cwd() / "lfd_bench_results"
+    out.mkdir(exist_ok=True)
+    return out
+
+
+def header_markdown(meta: dict[str, Any]) -> str:
+    """The metadata as a few Markdown lines."""
+    v = ", ".join(f"{k} {val}" for k, val in meta["versions"].items())
+    m = meta["machine"]
+    return (f"Command: `{meta['command']}`  \nDate: {meta['date']}  \n"
+            f"Machine: {m['cpu']}, {m['cores']} cores, {m['system']}  \nVersions: {v}\n")
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Write ``obj`` as indented JSON."""
+    path.write_text(json.dumps(obj, indent=2, default=float) + "\n")

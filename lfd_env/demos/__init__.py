@@ -1,0 +1,1 @@
+"""Demonstration files: format, loader, recorder."""

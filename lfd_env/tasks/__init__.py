@@ -1,0 +1,1 @@
+"""Tasks: one module per task family (knots, shirt, plate, bottle)."""

@@ -1,0 +1,1 @@
+"""Registration: thin-plate splines and bidirectional TPS-RPM. Pure numpy/scipy."""

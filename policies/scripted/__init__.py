@@ -1,0 +1,1 @@
+"""Scripted demonstrators: privileged policies that read the object state."""
