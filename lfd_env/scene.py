@@ -1,0 +1,103 @@
+"""The scene: floor, table, lights, the PR2 in front of the table, and task props, composed as MJCF.
+
+Each task passes its own props (MJCF snippets for the world body) and, optionally, a rope. The
+robot comes from ``assets/pr2/pr2.xml`` through ``<include>``, so its names stay the URDF's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from lfd_env.paths import asset_path
+from lfd_env.rope import RopeParams, rope_xml
+
+TIMESTEP = 0.002  # s: the rod and contact settings were measured at 2 ms (DESIGN.md)
+
+
+@dataclass(frozen=True)
+class TableParams:
+    """The table in front of the robot (m)."""
+
+    height: float = 0.70  # top surface above the floor
+    front: float = 0.40  # x of the edge nearest the robot, in the base frame
+    depth: float = 0.80
+    width: float = 1.60
+    thickness: float = 0.04
+    friction: float = 1.0
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre of the table top's upper surface."""
+        return np.array([self.front + self.depth / 2, 0.0, self.height])
+
+
+@dataclass(frozen=True)
+class RobotPose:
+    """Joint positions the robot holds outside the action (torso, head) and its home arm pose."""
+
+    torso: float = 0.20  # m, torso lift: shoulders 0.99 m above the floor
+    head_pan: float = 0.0  # rad
+    head_tilt: float = 0.95  # rad, positive tilts down: the camera looks at the table
+    #: Arms raised to the sides out of the camera's view: [pan, lift, uroll, elbow, froll, wflex, wroll].
+    left_arm: tuple[float, ...] = (1.2, -0.2, 1.6, -1.6, 0.0, -1.2, 0.0)
+    right_arm: tuple[float, ...] = (-1.2, -0.2, -1.6, -1.6, 0.0, -1.2, 0.0)
+    gripper_gap: float = 0.08  # m, open
+
+
+@dataclass
+class SceneSpec:
+    """What a task puts in the scene."""
+
+    table: TableParams = field(default_factory=TableParams)
+    robot: RobotPose = field(default_factory=RobotPose)
+    rope: RopeParams | None = None
+    props_xml: str = ""  # extra <worldbody> children (props such as a pole)
+
+
+def scene_xml(spec: SceneSpec) -> str:
+    """The full MJCF text of the scene."""
+    t = spec.table
+    c = t.centre
+    rope = rope_xml(spec.rope, np.zeros((spec.rope.vertices, 3))) if spec.rope else ""
+    return f"""
+<mujoco model="lfd_env_scene">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{TIMESTEP}" integrator="discrete" solver="Newton" cone="pyramidal"/>
+  <size memory="64M"/>
+  <visual>
+    <global offwidth="1280" offheight="960"/>
+    <quality shadowsize="2048"/>
+    <map znear="0.01" zfar="10"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1=".35 .38 .42" rgb2=".3 .33 .37" width="512" height="512"/>
+    <material name="floor" texture="grid" texrepeat="8 8"/>
+    <material name="table" rgba="0.62 0.5 0.38 1"/>
+  </asset>
+  <include file="pr2.xml"/>
+  <worldbody>
+    <light name="key" pos="0.8 -0.8 2.5" dir="0 0.3 -1" diffuse="0.7 0.7 0.7" castshadow="true"/>
+    <light name="fill" pos="-0.5 0.8 2.5" dir="0.3 -0.3 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
+    <geom name="floor" type="plane" size="4 4 0.1" material="floor" contype="1" conaffinity="2"/>
+    <body name="table" pos="{c[0]} {c[1]} {t.height - t.thickness / 2}">
+      <geom name="table_top" type="box" size="{t.depth / 2} {t.width / 2} {t.thickness / 2}"
+            material="table" friction="{t.friction} 0.005 0.0001" contype="1" conaffinity="3"/>
+      <geom name="table_leg" type="box" size="0.05 0.05 {(t.height - t.thickness) / 2}"
+            pos="0.1 0 {-(t.height) / 2}" material="table" contype="1" conaffinity="2"/>
+    </body>
+    <camera name="overview" pos="1.9 -1.3 1.75" xyaxes="0.6 0.8 0 -0.42 0.32 0.85" fovy="45"/>
+    <camera name="top" pos="{c[0]} 0 2.0" xyaxes="0 -1 0 1 0 0" fovy="50"/>
+    {spec.props_xml}
+    {rope}
+  </worldbody>
+</mujoco>"""
+
+
+def build_model(spec: SceneSpec) -> mujoco.MjModel:
+    """Compile the scene."""
+    xml = scene_xml(spec)
+    assets = {"pr2.xml": asset_path("pr2", "pr2.xml").read_bytes()}
+    return mujoco.MjModel.from_xml_string(xml, assets)
