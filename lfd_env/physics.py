@@ -21,15 +21,15 @@ class Physics:
         self.model = model
         self.data = mujoco.MjData(model)
         m = model
-        self._rope_flex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_FLEX, rope_name)
-        if self._rope_flex >= 0:
-            adr, num = m.flex_vertadr[self._rope_flex], m.flex_vertnum[self._rope_flex]
+        self.rope_flex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_FLEX, rope_name)
+        if self.rope_flex >= 0:
+            adr, num = m.flex_vertadr[self.rope_flex], m.flex_vertnum[self.rope_flex]
             self.rope_bodies = m.flex_vertbodyid[adr:adr + num].copy()
             # Each vertex body has three slide joints (x, y, z) at its compile position.
             self._rope_qadr = np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in self.rope_bodies])
             self._rope_vadr = np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in self.rope_bodies])
             self._rope_body0 = m.body_pos[self.rope_bodies].copy()
-            self.rope_radius = float(m.flex_radius[self._rope_flex])
+            self.rope_radius = float(m.flex_radius[self.rope_flex])
         else:
             self.rope_bodies = np.zeros(0, dtype=int)
         self.joint_qadr = {}
@@ -97,7 +97,7 @@ class Physics:
     @property
     def has_rope(self) -> bool:
         """Whether the scene has a rope."""
-        return self._rope_flex >= 0
+        return self.rope_flex >= 0
 
     def rope_vertices(self, frame: str = "base") -> np.ndarray:
         """The rope's vertex positions (n, 3), end to end, in the base (default) or world frame."""

@@ -40,10 +40,10 @@ class RobotPose:
 
     torso: float = 0.20  # m, torso lift: shoulders 0.99 m above the floor
     head_pan: float = 0.0  # rad
-    head_tilt: float = 0.95  # rad, positive tilts down: the camera looks at the table
+    head_tilt: float = 1.05  # rad, positive tilts down: the camera looks at the table
     #: Arms raised to the sides out of the camera's view: [pan, lift, uroll, elbow, froll, wflex, wroll].
-    left_arm: tuple[float, ...] = (1.2, -0.2, 1.6, -1.6, 0.0, -1.2, 0.0)
-    right_arm: tuple[float, ...] = (-1.2, -0.2, -1.6, -1.6, 0.0, -1.2, 0.0)
+    left_arm: tuple[float, ...] = (1.5, -0.3, 1.6, -1.9, 0.0, -1.0, 0.0)
+    right_arm: tuple[float, ...] = (-1.5, -0.3, -1.6, -1.9, 0.0, -1.0, 0.0)
     gripper_gap: float = 0.08  # m, open
 
 
@@ -55,6 +55,7 @@ class SceneSpec:
     robot: RobotPose = field(default_factory=RobotPose)
     rope: RopeParams | None = None
     props_xml: str = ""  # extra <worldbody> children (props such as a pole)
+    equality_xml: str = ""  # extra <equality> children (grasp and perturbation constraints)
 
 
 def scene_xml(spec: SceneSpec) -> str:
@@ -93,6 +94,9 @@ def scene_xml(spec: SceneSpec) -> str:
     {spec.props_xml}
     {rope}
   </worldbody>
+  <equality>
+    {spec.equality_xml}
+  </equality>
 </mujoco>"""
 
 

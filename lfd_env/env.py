@@ -1,0 +1,339 @@
+"""The base environment: the PR2 at its table, a head-camera point cloud, grasping, and state I/O.
+
+Tasks subclass :class:`LfdEnv` and supply the scene (:meth:`LfdEnv._scene_spec`), the start
+layout (:meth:`LfdEnv._layout`) and the success check (:meth:`LfdEnv._evaluate`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from lfd_env import control, perturb, robot
+from lfd_env.camera import CameraParams, HeadCamera, ObjectSelector, resample
+from lfd_env.grasp import Grasper, grasp_equalities_xml
+from lfd_env.physics import Physics
+from lfd_env.scene import SceneSpec, build_model
+
+_BAD_WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQACC: "bad_qacc",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "bad_qpos",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "bad_qvel",
+    mujoco.mjtWarning.mjWARN_BADCTRL: "bad_ctrl",
+}
+RESET_OPTIONS = ("state", "perturb")
+PERTURB_KEYS = ("distance", "points")
+
+
+class LfdEnv(gym.Env):
+    """Base class of lfd-env tasks (see a task's docstring for its specifics).
+
+    Args:
+        obs_mode: ``"pointcloud"`` (default) or ``"state"`` (adds privileged object state).
+        control_mode: ``"pd_joint_pos"`` (default), ``"pd_joint_delta_pos"`` or ``"pd_ee_delta_pose"``.
+        render_mode: ``"rgb_array"``, ``"human"`` (needs a display) or None.
+        obs_points: number of points in ``observation["points"]``.
+        control_hz: rate at which actions are applied (Hz).
+        camera: head camera resolution and depth noise.
+        render_size: (width, height) of ``render()`` images.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    SUPPORTED_OBS_MODES = ("pointcloud", "state")
+    SUPPORTED_CONTROL_MODES = control.CONTROL_MODES
+    SETTLE_TIME = 0.6  # s of simulation after laying out or perturbing objects
+
+    def __init__(self, *, obs_mode: str = "pointcloud", control_mode: str = "pd_joint_pos",
+                 render_mode: str | None = None, obs_points: int = 1024, control_hz: float = 10.0,
+                 camera: CameraParams | None = None, render_size: tuple[int, int] = (640, 480)) -> None:
+        if obs_mode not in self.SUPPORTED_OBS_MODES:
+            raise ValueError(f"unknown obs_mode {obs_mode!r}; supported: {self.SUPPORTED_OBS_MODES}")
+        if control_mode not in self.SUPPORTED_CONTROL_MODES:
+            raise ValueError(f"unknown control_mode {control_mode!r}; supported: {self.SUPPORTED_CONTROL_MODES}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; supported: {self.metadata['render_modes']}")
+        if int(obs_points) < 1:
+            raise ValueError(f"obs_points must be a positive integer, got {obs_points}")
+        self.obs_mode, self.control_mode, self.render_mode = obs_mode, control_mode, render_mode
+        self.obs_points = int(obs_points)
+        self.spec_scene = self._scene_spec()
+        if self.spec_scene.rope is not None:
+            bodies, eqs = perturb.perturb_xml("rope_0")
+            self.spec_scene.props_xml += "\n    " + bodies
+            self.spec_scene.equality_xml += "\n    " + grasp_equalities_xml("rope_0") + "\n    " + eqs
+        self.model = build_model(self.spec_scene)
+        self.physics = Physics(self.model)
+        self.grasper = Grasper(self.physics) if self.physics.has_rope else None
+        self.controller = control.Controller(self.physics, control_mode)
+        self.n_substeps = int(round(1.0 / (control_hz * self.model.opt.timestep)))
+        if self.n_substeps < 1:
+            raise ValueError(f"control_hz {control_hz} is faster than the physics ({1 / self.model.opt.timestep} Hz)")
+        self.control_dt = self.n_substeps * self.model.opt.timestep
+        self.camera = HeadCamera(self.model, camera or CameraParams())
+        self.selector = self._object_selector()
+        self.render_size = render_size
+        self._render_cam: mujoco.Renderer | None = None
+        self._viewer = None
+        self._eq_defaults = (self.model.eq_obj1id.copy(), self.model.eq_obj2id.copy(), self.model.eq_data.copy())
+        self._last_obs: dict[str, np.ndarray] | None = None
+        self._prev_closed = {arm: False for arm in robot.ARMS}
+        self._events: dict[str, str | None] = {arm: None for arm in robot.ARMS}
+
+        n_act = control.action_dim(control_mode)
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
+        obs = {
+            "points": spaces.Box(-np.inf, np.inf, (self.obs_points, 3), dtype=np.float32),
+            "robot": spaces.Box(-np.inf, np.inf, (16,), dtype=np.float32),
+        }
+        if obs_mode == "state":
+            obs.update(self._state_obs_space())
+        self.observation_space = spaces.Dict(obs)
+
+    # ---- what tasks supply -----------------------------------------------------------------
+    def _scene_spec(self) -> SceneSpec:
+        raise NotImplementedError
+
+    def _layout(self, rng: np.random.Generator) -> None:
+        """Lay the task's objects out for a new episode (qpos of the objects)."""
+        raise NotImplementedError
+
+    def _evaluate(self) -> dict[str, Any]:
+        """Task metrics; must contain ``"success"`` (bool)."""
+        raise NotImplementedError
+
+    def _object_selector(self) -> ObjectSelector:
+        flex = (self.physics.rope_flex,) if self.physics.has_rope else ()
+        return ObjectSelector(flexes=flex)
+
+    def _state_obs_space(self) -> dict[str, spaces.Space]:
+        n = len(self.physics.rope_bodies)
+        return {"rope": spaces.Box(-np.inf, np.inf, (n, 3), dtype=np.float32)} if n else {}
+
+    def _state_obs(self) -> dict[str, np.ndarray]:
+        return {"rope": self.physics.rope_vertices().astype(np.float32)} if self.physics.has_rope else {}
+
+    # ---- Gymnasium API ---------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; known options: {list(RESET_OPTIONS)}")
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        m.eq_obj1id[:], m.eq_obj2id[:], m.eq_data[:] = self._eq_defaults
+        if self.grasper:
+            self.grasper.reset()
+        self._set_home()
+        if options.get("state") is not None:
+            self.set_state(options["state"])
+        else:
+            self._layout(self.np_random)
+            mujoco.mj_forward(m, d)
+            self.controller.sync_to_robot()
+            self._settle()
+        if options.get("perturb") is not None:
+            self._perturb(options["perturb"])
+        self._prev_closed = {arm: self._gap_target(arm) < robot.GRIPPER_CLOSED_BELOW for arm in robot.ARMS}
+        self._events = {arm: None for arm in robot.ARMS}
+        self._clear_warnings()
+        obs = self._observation()
+        self._last_obs = obs
+        info = self._info(self._evaluate(), physics_error=None)
+        return obs, info
+
+    def step(self, action):
+        a = self._check_action(action)
+        self.controller.set_action(a)
+        self._events = {arm: None for arm in robot.ARMS}
+        self._handle_grippers()
+        error = None
+        for _ in range(self.n_substeps):
+            self.controller.advance(self.model.opt.timestep)
+            mujoco.mj_step(self.model, self.data)
+            error = self._physics_error()
+            if error:
+                break
+        if error:
+            obs = self._last_obs
+            info = self._info({"success": False}, physics_error=error)
+            return obs, 0.0, False, True, info
+        obs = self._observation()
+        self._last_obs = obs
+        ev = self._evaluate()
+        reward = float(ev["success"])
+        info = self._info(ev, physics_error=None)
+        return obs, reward, bool(ev["success"]), False, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self.render_mode == "human":
+            return self._render_human()
+        return self.render_frame()
+
+    def render_frame(self, camera: str = "overview", size: tuple[int, int] | None = None) -> np.ndarray:
+        """An RGB image (H, W, 3) of the scene from a named camera."""
+        w, h = size or self.render_size
+        if self._render_cam is None or (self._render_cam.width, self._render_cam.height) != (w, h):
+            if self._render_cam is not None:
+                self._render_cam.close()
+            self._render_cam = mujoco.Renderer(self.model, h, w)
+        self._render_cam.update_scene(self.data, camera=camera)
+        return self._render_cam.render().copy()
+
+    def _render_human(self):
+        if self._viewer is None:
+            import mujoco.viewer  # needs a display
+
+            self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        if self._render_cam is not None:
+            self._render_cam.close()
+            self._render_cam = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        if getattr(self, "camera", None) is not None:
+            self.camera.close()
+            self.camera = None
+
+    # ---- state ----------------------------------------------------------------------------------
+    @property
+    def data(self) -> mujoco.MjData:
+        """The simulator data."""
+        return self.physics.data
+
+    def state_size(self) -> int:
+        """Length of the vector :meth:`get_state` returns."""
+        return mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION) + 8 + 48
+
+    def get_state(self) -> np.ndarray:
+        """The full state: MuJoCo's ``mjSTATE_INTEGRATION`` (with the rods' plastic state), then
+        what each gripper holds (8 numbers), then the servo targets, setpoints and setpoint velocities
+        (16 each). Feeding it to :meth:`set_state` or ``reset(options={"state": ...})`` continues
+        the episode exactly."""
+        c = self.controller
+        grasp = self.grasper.get_state() if self.grasper else np.full(8, -1.0)
+        return np.concatenate([self.physics.get_state(), grasp, c.target, c.setpoint, c.setpoint_vel])
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a vector from :meth:`get_state` (of an env of the same task and model)."""
+        s = np.asarray(state, dtype=float)
+        if s.ndim != 1 or s.shape[0] != self.state_size():
+            raise ValueError(f"state must be a vector of length {self.state_size()} for {type(self).__name__}, "
+                             f"got shape {s.shape} (a state from another task or rope?)")
+        if not np.all(np.isfinite(s)):
+            raise ValueError("state contains NaN or infinite values")
+        k = s.shape[0] - 56
+        self.physics.set_state(s[:k])
+        if self.grasper:
+            self.grasper.set_state(s[k:k + 8])
+        c = self.controller
+        c.target, c.setpoint, c.setpoint_vel = s[k + 8:k + 24].copy(), s[k + 24:k + 40].copy(), s[k + 40:k + 56].copy()
+        c.apply()
+        mujoco.mj_forward(self.model, self.data)
+
+    # ---- internals -----------------------------------------------------------------------------
+    def _set_home(self) -> None:
+        rp = self.spec_scene.robot
+        ph, d = self.physics, self.data
+        fixed = {"torso_lift_joint": rp.torso, "head_pan_joint": rp.head_pan, "head_tilt_joint": rp.head_tilt}
+        for name, v in fixed.items():
+            d.qpos[ph.joint_qadr[name]] = v
+            d.ctrl[ph.actuator[name]] = v
+        for arm, q in (("left", rp.left_arm), ("right", rp.right_arm)):
+            for name, v in zip(robot.arm_joint_names(arm), q):
+                d.qpos[ph.joint_qadr[name]] = v
+            for name in robot.finger_joint_names(arm):
+                d.qpos[ph.joint_qadr[name]] = rp.gripper_gap / 2
+        mujoco.mj_forward(self.model, d)
+        self.controller.sync_to_robot()
+
+    def _physics_step_held(self) -> None:
+        self.controller.advance(self.model.opt.timestep)
+        mujoco.mj_step(self.model, self.data)
+
+    def _settle(self, seconds: float | None = None) -> None:
+        n = int(round((self.SETTLE_TIME if seconds is None else seconds) / self.model.opt.timestep))
+        for _ in range(n):
+            self._physics_step_held()
+
+    def _perturb(self, spec: Any) -> None:
+        if not isinstance(spec, dict):
+            raise ValueError(f"perturb option must be a dict with keys {list(PERTURB_KEYS)}, got {spec!r}")
+        unknown = sorted(set(spec) - set(PERTURB_KEYS))
+        if unknown:
+            raise ValueError(f"unknown perturb key(s) {unknown}; known: {list(PERTURB_KEYS)}")
+        if not self.physics.has_rope:
+            raise ValueError(f"{type(self).__name__} has no rope to perturb")
+        perturb.drag(self.physics, float(spec.get("distance", 0.03)), int(spec.get("points", 5)),
+                     self.np_random, self._physics_step_held)
+        self._settle()
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape} in control_mode "
+                             f"{self.control_mode!r}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = np.flatnonzero(~np.isfinite(a)).tolist()
+            raise ValueError(f"action contains NaN or infinite values at indices {bad}")
+        return np.clip(a, -1.0, 1.0)  # out-of-range values are clipped (documented)
+
+    def _gap_target(self, arm: str) -> float:
+        return float(self.controller.target[self.controller.grip_idx[arm]])
+
+    def _handle_grippers(self) -> None:
+        if self.grasper is None:
+            return
+        for arm in robot.ARMS:
+            closed = self._gap_target(arm) < robot.GRIPPER_CLOSED_BELOW
+            if closed and not self._prev_closed[arm]:
+                v = self.grasper.close(arm, self.physics.gripper_gap(arm))
+                self._events[arm] = "miss" if v is None else "grasp"
+            elif not closed and self._prev_closed[arm]:
+                if self.grasper.held[arm] is not None:
+                    self._events[arm] = "release"
+                self.grasper.open(arm)
+            self._prev_closed[arm] = closed
+
+    def _clear_warnings(self) -> None:
+        for w in _BAD_WARNINGS:
+            self.data.warning[w].number = 0
+
+    def _physics_error(self) -> str | None:
+        d = self.data
+        for w, name in _BAD_WARNINGS.items():
+            if d.warning[w].number > 0:
+                return name
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return "non_finite_state"
+        return None
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        pts = self.camera.object_points(self.data, self.selector, self.physics.base_inv(), self.np_random)
+        self._visible_points = len(pts)
+        obs = {"points": resample(pts, self.obs_points, self.np_random),
+               "robot": self.controller.measured().astype(np.float32)}
+        if self.obs_mode == "state":
+            obs.update(self._state_obs())
+        return obs
+
+    def _info(self, ev: dict[str, Any], physics_error: str | None) -> dict[str, Any]:
+        info = {k: v for k, v in ev.items() if k != "success"}
+        info["is_success"] = bool(ev["success"])
+        info["physics_error"] = physics_error
+        info["visible_points"] = int(getattr(self, "_visible_points", 0))
+        if self.grasper:
+            info["holding"] = dict(self.grasper.held)
+            info["grasp_events"] = dict(self._events)
+        return info

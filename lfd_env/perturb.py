@@ -1,0 +1,77 @@
+"""The paper's perturbation: points evenly spaced along the rope, each dragged horizontally.
+
+Each chosen vertex is held by a ``connect`` constraint to a mocap body, the mocap bodies move in
+straight lines by ``distance`` in independent random horizontal directions, and then the rope
+is released and settles. The drag is physical, so strands never pass through each other.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from lfd_env.physics import Physics
+
+MAX_POINTS = 10  # mocap handles allocated in every rope scene
+DRAG_SPEED = 0.15  # m/s
+MIN_DRAG_TIME = 0.3  # s
+
+
+def perturb_xml(first_rope_body: str) -> tuple[str, str]:
+    """World-body mocap handles and their inactive constraints: (worldbody xml, equality xml)."""
+    bodies = "\n    ".join(f'<body name="perturb_{k}" mocap="true" pos="0 0 -1"/>' for k in range(MAX_POINTS))
+    eqs = "\n    ".join(
+        f'<connect name="perturb_{k}" body1="perturb_{k}" body2="{first_rope_body}" anchor="0 0 0" '
+        f'active="false" solref="0.01 1"/>' for k in range(MAX_POINTS))
+    return bodies, eqs
+
+
+def perturbation_indices(n_vertices: int, points: int) -> np.ndarray:
+    """Vertex indices of ``points`` points uniformly spaced along the rope, ends included."""
+    return np.round(np.linspace(0, n_vertices - 1, points)).astype(int)
+
+
+def drag(physics: Physics, distance: float, points: int, rng: np.random.Generator,
+         step: "callable") -> np.ndarray:
+    """Drag ``points`` evenly spaced rope vertices by ``distance`` (m) in random horizontal directions.
+
+    Args:
+        physics: the scene (must have a rope).
+        distance: how far each point is dragged (m).
+        points: how many points (at most :data:`MAX_POINTS`).
+        rng: the environment's random generator (directions come from it).
+        step: callable advancing the simulation by one physics step (robot servos held).
+
+    Returns:
+        The (points, 2) horizontal displacements applied.
+    """
+    if not 1 <= points <= MAX_POINTS:
+        raise ValueError(f"perturb points must be in 1..{MAX_POINTS}, got {points}")
+    if not (np.isfinite(distance) and distance >= 0):
+        raise ValueError(f"perturb distance must be a finite non-negative number (m), got {distance}")
+    m, d = physics.model, physics.data
+    idx = perturbation_indices(len(physics.rope_bodies), points)
+    theta = rng.uniform(0.0, 2 * np.pi, size=points)
+    disp = distance * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    if distance == 0:
+        return disp
+    mocap = [m.body(f"perturb_{k}").mocapid[0] for k in range(points)]
+    eqs = [m.equality(f"perturb_{k}").id for k in range(points)]
+    start = d.xpos[physics.rope_bodies[idx]].copy()
+    for k in range(points):
+        m.eq_obj2id[eqs[k]] = physics.rope_bodies[idx[k]]
+        m.eq_data[eqs[k], :6] = 0.0
+        d.mocap_pos[mocap[k]] = start[k]
+        d.eq_active[eqs[k]] = 1
+    n_steps = int(np.ceil(max(MIN_DRAG_TIME, distance / DRAG_SPEED) / m.opt.timestep))
+    for i in range(1, n_steps + 1):
+        s = i / n_steps
+        s = s * s * (3 - 2 * s)  # smooth start and stop
+        for k in range(points):
+            d.mocap_pos[mocap[k], :2] = start[k, :2] + s * disp[k]
+        step()
+    for k in range(points):
+        d.eq_active[eqs[k]] = 0
+        d.mocap_pos[mocap[k]] = (0.0, 0.0, -1.0)
+    mujoco.mj_forward(m, d)
+    return disp

@@ -1,0 +1,88 @@
+"""The knot tasks: a rope on the table, tied into a knot judged by its topology."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from lfd_env.env import LfdEnv
+from lfd_env.layouts import bulge_layout
+from lfd_env.rope import RopeParams
+from lfd_env.scene import SceneSpec
+from lfd_env.topology import knot_type
+
+
+class KnotEnv(LfdEnv):
+    """A rope lying on the table in front of the PR2, to be tied into ``TARGET_KNOT``.
+
+    ## Description
+    The rope (1.5 m, 1.2 cm thick, see :mod:`lfd_env.rope`) lies across the table, bowed away
+    from the robot. The robot sees it as a point cloud from its head camera and handles it with
+    both grippers (:mod:`lfd_env.grasp`).
+
+    ## Action Space
+    ``pd_joint_pos`` (default): ``Box(-1, 1, (16,))`` mapped linearly onto joint ranges, in the
+    order [left arm 7, left gripper gap, right arm 7, right gripper gap]. Arm joints, in each arm:
+    shoulder_pan, shoulder_lift, upper_arm_roll, elbow_flex, forearm_roll, wrist_flex, wrist_roll
+    (rad; the continuous rolls map onto [-2 pi, 2 pi]); the gripper gap onto [0, 0.09] m (a command
+    below 0.04 m closes the gripper and grasps). ``pd_joint_delta_pos``: the same vector, arm entries
+    as steps of at most 0.1 rad, grippers absolute. ``pd_ee_delta_pose``: ``Box(-1, 1, (14,))``, per arm
+    (left, right) [dx, dy, dz] (at most 2 cm), rotation vector (at most 0.1 rad) in the base frame and
+    the gripper gap. Values outside [-1, 1] are clipped; NaN, infinite or wrongly shaped actions raise
+    ``ValueError``.
+
+    ## Observation Space
+    ``Dict``: ``points`` float32 ``(obs_points, 3)``: the rope's pixels in the head camera's depth
+    image, back-projected into the robot base frame (m) and resampled to exactly ``obs_points``;
+    ``robot`` float32 ``(16,)``: measured joints in the action's order (grippers: gap in m).
+    ``obs_mode="state"`` adds ``rope`` float32 ``(80, 3)``: the rope's vertices (privileged).
+
+    ## Rewards
+    Sparse: 1.0 on the step the knot is tied, else 0.
+
+    ## Starting State and Randomisation
+    The rope's bow, yaw (+-10 deg) and position (+-3 cm) vary with the seed; the arms start raised
+    to the sides. ``reset(options={"state": s})`` restores a saved state;
+    ``options={"perturb": {"distance": d, "points": 5}}`` then drags 5 evenly spaced rope points by
+    ``d`` m in random horizontal directions (the paper's perturbation).
+
+    ## Success
+    ``knot_type(rope) == TARGET_KNOT`` (:mod:`lfd_env.topology`); ``info["knot_type"]`` reports the
+    current type on every step.
+
+    ## Episode End
+    Terminates on success; truncated by the time limit or by a physics error
+    (``info["physics_error"]``).
+
+    ## Version History
+    v0: initial release.
+    """
+
+    TARGET_KNOT = "3_1"
+    ROPE = RopeParams()
+
+    def _scene_spec(self) -> SceneSpec:
+        return SceneSpec(rope=self.ROPE)
+
+    def _layout(self, rng: np.random.Generator) -> None:
+        spec = self.spec_scene
+        z = spec.table.height + spec.rope.radius + 0.0005
+        pts = bulge_layout(spec.rope.length, spec.rope.vertices, centre_x=0.72,
+                           bulge=rng.uniform(0.45, 0.55), yaw=np.deg2rad(rng.uniform(-10, 10)),
+                           offset=tuple(rng.uniform(-0.03, 0.03, size=2)), z=z)
+        # layout is in the base frame; the base sits at the world origin (raised 0.051 m)
+        base = self.physics.base_pose()
+        world = pts.copy()
+        world[:, :2] = pts[:, :2] @ base[:2, :2].T + base[:2, 3]
+        self.physics.set_rope_vertices(world)
+
+    def _evaluate(self) -> dict[str, Any]:
+        kt = knot_type(self.physics.rope_vertices())
+        return {"success": kt == self.TARGET_KNOT, "knot_type": kt}
+
+
+class OverhandKnotEnv(KnotEnv):
+    __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "an overhand knot (``3_1``)").replace(
+        "TARGET_KNOT", '"3_1"')
+    TARGET_KNOT = "3_1"
