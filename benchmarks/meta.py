@@ -50,13 +50,16 @@ def header() -> dict[str, Any]:
 
 
 def results_dir() -> Path:
-    """``benchmarks/results`` in a source checkout, else ``./lfd_bench_results``."""
-    here = Path(__file__).resolve().parent / "results"
-    if here.parent.joinpath("__init__.py").exists() and os.access(here.parent, os.W_OK):
-        here.mkdir(exist_ok=True)
-        return here
-    out = Path.cwd() / "lfd_bench_results"
-    out.mkdir(exist_ok=True)
+    """Where results go: ``$LFD_BENCH_RESULTS``, else ``benchmarks/results`` when run from a source
+    checkout (the current directory has ``benchmarks/``), else ``./lfd_bench_results``."""
+    env = os.environ.get("LFD_BENCH_RESULTS")
+    if env:
+        out = Path(env)
+    elif (Path.cwd() / "benchmarks" / "__init__.py").exists():
+        out = Path.cwd() / "benchmarks" / "results"
+    else:
+        out = Path.cwd() / "lfd_bench_results"
+    out.mkdir(parents=True, exist_ok=True)
     return out
 
 

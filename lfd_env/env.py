@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lfd_env import control, perturb, robot
-from lfd_env.camera import CameraParams, HeadCamera, ObjectSelector, resample
+from lfd_env.camera import KINECT_RANGE, CameraParams, HeadCamera, ObjectSelector, resample
 from lfd_env.grasp import Grasper, grasp_equalities_xml
 from lfd_env.physics import Physics
 from lfd_env.scene import SceneSpec, build_model
@@ -26,6 +26,9 @@ _BAD_WARNINGS = {
     mujoco.mjtWarning.mjWARN_BADCTRL: "bad_ctrl",
 }
 RESET_OPTIONS = ("state", "perturb")
+#: The robot observation's bounds are the joint ranges widened by this (rad; m for gaps), since
+#: servos overshoot slightly; measured values beyond them are clipped.
+OBS_JOINT_MARGIN = 0.1
 PERTURB_KEYS = ("distance", "points")
 
 
@@ -85,9 +88,11 @@ class LfdEnv(gym.Env):
 
         n_act = control.action_dim(control_mode)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
+        lim = self.controller.ranges + np.array([-OBS_JOINT_MARGIN, OBS_JOINT_MARGIN])
+        self._robot_obs_low, self._robot_obs_high = lim[:, 0].astype(np.float32), lim[:, 1].astype(np.float32)
         obs = {
-            "points": spaces.Box(-np.inf, np.inf, (self.obs_points, 3), dtype=np.float32),
-            "robot": spaces.Box(-np.inf, np.inf, (16,), dtype=np.float32),
+            "points": spaces.Box(-KINECT_RANGE[1], KINECT_RANGE[1], (self.obs_points, 3), dtype=np.float32),
+            "robot": spaces.Box(self._robot_obs_low, self._robot_obs_high, dtype=np.float32),
         }
         if obs_mode == "state":
             obs.update(self._state_obs_space())
@@ -111,7 +116,7 @@ class LfdEnv(gym.Env):
 
     def _state_obs_space(self) -> dict[str, spaces.Space]:
         n = len(self.physics.rope_bodies)
-        return {"rope": spaces.Box(-np.inf, np.inf, (n, 3), dtype=np.float32)} if n else {}
+        return {"rope": spaces.Box(-KINECT_RANGE[1], KINECT_RANGE[1], (n, 3), dtype=np.float32)} if n else {}
 
     def _state_obs(self) -> dict[str, np.ndarray]:
         return {"rope": self.physics.rope_vertices().astype(np.float32)} if self.physics.has_rope else {}
@@ -322,8 +327,8 @@ class LfdEnv(gym.Env):
     def _observation(self) -> dict[str, np.ndarray]:
         pts = self.camera.object_points(self.data, self.selector, self.physics.base_inv(), self.np_random)
         self._visible_points = len(pts)
-        obs = {"points": resample(pts, self.obs_points, self.np_random),
-               "robot": self.controller.measured().astype(np.float32)}
+        robot_q = np.clip(self.controller.measured().astype(np.float32), self._robot_obs_low, self._robot_obs_high)
+        obs = {"points": resample(pts, self.obs_points, self.np_random), "robot": robot_q}
         if self.obs_mode == "state":
             obs.update(self._state_obs())
         return obs

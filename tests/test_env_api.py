@@ -1,0 +1,221 @@
+"""The Gymnasium surface of every registered task: checkers, spaces, determinism, state, bad input."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lfd_env
+from lfd_env import robot
+
+TASKS = lfd_env.registered_tasks()
+
+
+def make(task, **kw):
+    return gym.make(task, disable_env_checker=True, **kw).unwrapped
+
+
+def test_something_is_registered():
+    assert "OverhandKnot-v0" in TASKS
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_gymnasium_env_checker(task):
+    from gymnasium.utils.env_checker import check_env
+
+    env = make(task, obs_points=256)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_sb3_env_checker(task):
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env
+
+    env = make(task, obs_points=256)
+    check_env(env, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_same_seed_same_actions_bit_identical(task):
+    runs = []
+    for _ in range(2):
+        env = make(task, obs_points=128)
+        obs, _ = env.reset(seed=7)
+        act_rng = np.random.default_rng(3)
+        seq = [obs]
+        for _ in range(50):
+            a = np.clip(env.controller.normalise(env.controller.measured()) + act_rng.normal(0, 0.02, 16), -1, 1)
+            seq.append(env.step(a.astype(np.float32))[0])
+        runs.append(seq)
+        env.close()
+    for a, b in zip(*runs):
+        for k in a:
+            assert np.array_equal(a[k], b[k]), k
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_state_round_trip_is_exact(task):
+    env = make(task, obs_points=128, obs_mode="state")
+    env.reset(seed=1)
+    a = env.controller.normalise(env.controller.measured())
+    for _ in range(3):
+        env.step(a)
+    s = env.get_state()
+    cont1 = [env.step(a)[0] for _ in range(3)]
+    env.reset(seed=99)
+    env.set_state(s)
+    assert np.array_equal(env.get_state(), s)
+    cont2 = [env.step(a)[0] for _ in range(3)]
+    for o1, o2 in zip(cont1, cont2):
+        assert np.array_equal(o1["rope"], o2["rope"])
+        assert np.array_equal(o1["robot"], o2["robot"])
+    env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_documented_shapes_are_real(task):
+    env = make(task, obs_points=300, obs_mode="state")
+    obs, info = env.reset(seed=0)
+    assert obs["points"].shape == (300, 3) and obs["points"].dtype == np.float32
+    assert obs["robot"].shape == (16,) and obs["robot"].dtype == np.float32
+    assert env.action_space.shape == (16,)
+    assert "``Box(-1, 1, (16,))``" in type(env).__doc__
+    assert f"``rope`` float32 ``({len(env.physics.rope_bodies)}, 3)``" in type(env).__doc__
+    assert obs["rope"].shape == (len(env.physics.rope_bodies), 3)
+    assert "is_success" in info
+    env.close()
+
+
+@pytest.mark.parametrize("mode,dim", [("pd_joint_delta_pos", 16), ("pd_ee_delta_pose", 14)])
+def test_other_control_modes(mode, dim):
+    env = make("OverhandKnot-v0", obs_points=64, control_mode=mode)
+    env.reset(seed=0)
+    assert env.action_space.shape == (dim,)
+    tool0 = env.physics.tool_pose("left")[:3, 3].copy()
+    a = np.zeros(dim, dtype=np.float32)
+    if mode == "pd_ee_delta_pose":
+        a[2] = 1.0  # left arm up 2 cm per step
+        a[6] = a[13] = 1.0  # grippers open
+    else:
+        a[7] = a[15] = 1.0
+        a[3] = 0.5  # left elbow
+    for _ in range(5):
+        env.step(a)
+    moved = env.physics.tool_pose("left")[:3, 3] - tool0
+    if mode == "pd_ee_delta_pose":
+        assert 0.06 < moved[2] < 0.12 and np.linalg.norm(moved[:2]) < 0.02
+    else:
+        assert np.linalg.norm(moved) > 0.02
+    env.close()
+
+
+def test_bad_actions_raise_clear_errors():
+    env = make("OverhandKnot-v0", obs_points=64)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(15))
+    a = np.zeros(16)
+    a[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(a)
+    a[3] = np.inf
+    with pytest.raises(ValueError, match="infinite"):
+        env.step(a)
+    env.close()
+
+
+def test_out_of_range_actions_are_clipped():
+    env = make("OverhandKnot-v0", obs_points=64)
+    env.reset(seed=0)
+    a = env.controller.normalise(env.controller.measured())
+    a[0] = 5.0
+    env.step(a)
+    assert env.controller.target[0] == pytest.approx(env.controller.ranges[0, 1])
+    env.close()
+
+
+def test_unknown_reset_option_lists_known_keys():
+    env = make("OverhandKnot-v0", obs_points=64)
+    with pytest.raises(ValueError, match="state.*perturb"):
+        env.reset(seed=0, options={"perturbation": 0.03})
+    with pytest.raises(ValueError, match="distance"):
+        env.reset(seed=0, options={"perturb": {"dist": 0.03}})
+    with pytest.raises(ValueError, match="length"):
+        env.reset(seed=0, options={"state": np.zeros(5)})
+    env.close()
+
+
+def test_unknown_modes_raise():
+    with pytest.raises(ValueError, match="obs_mode"):
+        make("OverhandKnot-v0", obs_mode="rgbd")
+    with pytest.raises(ValueError, match="control_mode"):
+        make("OverhandKnot-v0", control_mode="torque")
+
+
+def test_seed_varies_the_start_layout():
+    env = make("OverhandKnot-v0", obs_points=64, obs_mode="state")
+    r0 = env.reset(seed=0)[0]["rope"]
+    r1 = env.reset(seed=1)[0]["rope"]
+    r0b = env.reset(seed=0)[0]["rope"]
+    assert np.array_equal(r0, r0b)
+    assert np.abs(r0 - r1).max() > 0.01
+    env.close()
+
+
+def test_perturbation_moves_the_rope_by_about_the_distance():
+    env = make("OverhandKnot-v0", obs_points=64, obs_mode="state")
+    env.reset(seed=0)
+    state = env.get_state()
+    rope0 = env.physics.rope_vertices()
+    env.reset(seed=5, options={"state": state, "perturb": {"distance": 0.05, "points": 5}})
+    rope1 = env.physics.rope_vertices()
+    from lfd_env.perturb import perturbation_indices
+
+    idx = perturbation_indices(len(rope0), 5)
+    moved = np.linalg.norm((rope1 - rope0)[idx, :2], axis=1)
+    assert np.all(moved > 0.02) and np.all(moved < 0.08), moved
+    assert np.abs(rope1[:, 2] - rope0[:, 2]).max() < 0.01  # still on the table
+    env.close()
+
+
+def test_physics_blow_up_truncates_with_error():
+    env = make("OverhandKnot-v0", obs_points=64)
+    obs0, _ = env.reset(seed=0)
+    env.data.qvel[:] = 1e12  # corrupt the state as a blow-up would
+    obs, r, term, trunc, info = env.step(env.controller.normalise(env.controller.measured()))
+    assert trunc and not term
+    assert info["physics_error"]
+    assert all(np.all(np.isfinite(v)) for v in obs.values())
+    env.close()
+
+
+def test_joint_target_is_tracked_to_a_centimetre():
+    import mujoco
+
+    env = make("OverhandKnot-v0", obs_points=64)
+    env.reset(seed=0)
+    c = env.controller
+    targets = [
+        {"left": (0.6, 0.1, 0.8, -1.2, 0.3, -0.8, 0.5), "right": (-0.6, 0.1, -0.8, -1.2, -0.3, -0.8, -0.5)},
+        {"left": (0.3, 0.3, 1.2, -0.9, -1.0, -1.3, 2.0), "right": (-0.2, 0.0, -0.5, -1.6, 1.0, -0.5, 0.0)},
+    ]
+    d = mujoco.MjData(env.model)
+    for tgt in targets:
+        q = c.measured()
+        for arm in robot.ARMS:
+            q[c.arm_idx[arm]] = tgt[arm]
+        a = c.normalise(q)
+        for _ in range(40):
+            env.step(a)
+        d.qpos[:] = env.data.qpos
+        for arm in robot.ARMS:
+            for n, v in zip(robot.arm_joint_names(arm), tgt[arm]):
+                d.qpos[env.model.joint(n).qposadr[0]] = v
+        mujoco.mj_kinematics(env.model, d)
+        for arm in robot.ARMS:
+            site = env.physics.tool_site[arm]
+            err = np.linalg.norm(d.site_xpos[site] - env.data.site_xpos[site])
+            assert err < 0.01, (arm, err)
+    env.close()

@@ -1,0 +1,27 @@
+"""The wheel's package list is complete and the assets are found where the package is installed."""
+
+import tomllib
+from pathlib import Path
+
+import lfd_env
+from lfd_env.paths import asset_path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_every_package_is_listed_in_pyproject():
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = set()
+    for top in ("lfd_env", "policies", "benchmarks"):
+        for init in (ROOT / top).rglob("__init__.py"):
+            found.add(".".join(init.parent.relative_to(ROOT).parts))
+    found.add("lfd_env.assets")
+    assert found == listed, f"missing from pyproject: {found - listed}; stale: {listed - found}"
+
+
+def test_assets_ship_with_the_package():
+    path = asset_path("pr2", "pr2.xml")
+    assert path.is_file()
+    # Installed (non-editable) the assets live inside the lfd_env package; in a checkout, in assets/.
+    assert "lfd_env" in str(path) or path.parent.parent.name == "assets"
+    assert lfd_env.__version__
