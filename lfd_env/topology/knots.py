@@ -48,8 +48,20 @@ def _jones_is(v: dict[int, int], name: str) -> bool:
     return v == ref or v == mirror_jones(ref)
 
 
+def _jones(d: Diagram) -> dict[int, int] | None:
+    """Jones polynomial, or ``None`` if the Gauss code is inconsistent (a degenerate curve)."""
+    try:
+        return jones_from_diagram(d)
+    except ArithmeticError:
+        return None
+
+
 def classify_diagram(d: Diagram) -> str:
-    """The knot type of a simplified diagram (see :func:`knot_type`)."""
+    """The knot type of a simplified diagram (see :func:`knot_type`).
+
+    A diagram whose invariants cannot be evaluated consistently (only possible when the
+    curve, or its closure, passes through itself) is ``"other"``.
+    """
     n = d.n_crossings
     if n < 3:
         return "unknot"  # every diagram with fewer than 3 crossings is the unknot
@@ -59,18 +71,23 @@ def classify_diagram(d: Diagram) -> str:
         return "other"
     if alex == ALEXANDER["3_1#3_1"]:
         if n <= MAX_BRACKET_CROSSINGS:
-            v = jones_from_diagram(d)
+            v = _jones(d)
             for name in ("square", "granny"):
-                if _jones_is(v, name):
+                if v is not None and _jones_is(v, name):
                     return name
             return "other"
-        sig = signature_from_diagram(d)
+        try:
+            sig = signature_from_diagram(d)
+        except ArithmeticError:
+            return "other"
         return "square" if sig == 0 else "granny" if abs(sig) == 4 else "other"
     for name in ("unknot", "3_1", "4_1", "5_1", "5_2"):
         if alex == ALEXANDER[name]:
             limit = MAX_BRACKET_CROSSINGS if name == "unknot" else CONFIRM_CROSSINGS
-            if n <= limit and not _jones_is(jones_from_diagram(d), name):
-                return "other"
+            if n <= limit:
+                v = _jones(d)
+                if v is None or not _jones_is(v, name):
+                    return "other"
             return name
     return "other"
 
