@@ -55,14 +55,8 @@ def drag(physics: Physics, distance: float, points: int, rng: np.random.Generato
     disp = distance * np.stack([np.cos(theta), np.sin(theta)], axis=1)
     if distance == 0:
         return disp
-    mocap = [m.body(f"perturb_{k}").mocapid[0] for k in range(points)]
-    eqs = [m.equality(f"perturb_{k}").id for k in range(points)]
-    start = d.xpos[physics.rope_bodies[idx]].copy()
-    for k in range(points):
-        m.eq_obj2id[eqs[k]] = physics.rope_bodies[idx[k]]
-        m.eq_data[eqs[k], :6] = 0.0
-        d.mocap_pos[mocap[k]] = start[k]
-        d.eq_active[eqs[k]] = 1
+    mocap = hold_vertices(physics, idx)
+    start = d.mocap_pos[mocap].copy()
     n_steps = int(np.ceil(max(MIN_DRAG_TIME, distance / DRAG_SPEED) / m.opt.timestep))
     for i in range(1, n_steps + 1):
         s = i / n_steps
@@ -70,8 +64,34 @@ def drag(physics: Physics, distance: float, points: int, rng: np.random.Generato
         for k in range(points):
             d.mocap_pos[mocap[k], :2] = start[k, :2] + s * disp[k]
         step()
-    for k in range(points):
-        d.eq_active[eqs[k]] = 0
-        d.mocap_pos[mocap[k]] = (0.0, 0.0, -1.0)
-    mujoco.mj_forward(m, d)
+    release_vertices(physics)
     return disp
+
+
+def hold_vertices(physics: Physics, indices: np.ndarray) -> list[int]:
+    """Hold rope vertices where they are by mocap handles; returns the handles' mocap ids.
+
+    Move a vertex by writing ``physics.data.mocap_pos[id]``; :func:`release_vertices` lets go.
+    """
+    if len(indices) > MAX_POINTS:
+        raise ValueError(f"at most {MAX_POINTS} vertices can be held, got {len(indices)}")
+    m, d = physics.model, physics.data
+    mocap = []
+    for k, v in enumerate(indices):
+        e = m.equality(f"perturb_{k}").id
+        m.eq_obj2id[e] = physics.rope_bodies[v]
+        m.eq_data[e, :6] = 0.0
+        mid = int(m.body(f"perturb_{k}").mocapid[0])
+        d.mocap_pos[mid] = d.xpos[physics.rope_bodies[v]]
+        d.eq_active[e] = 1
+        mocap.append(mid)
+    return mocap
+
+
+def release_vertices(physics: Physics) -> None:
+    """Release every vertex held by :func:`hold_vertices`."""
+    m, d = physics.model, physics.data
+    for k in range(MAX_POINTS):
+        d.eq_active[m.equality(f"perturb_{k}").id] = 0
+        d.mocap_pos[int(m.body(f"perturb_{k}").mocapid[0])] = (0.0, 0.0, -1.0)
+    mujoco.mj_forward(m, d)
