@@ -8,6 +8,7 @@ Public names:
   invariants behind :func:`knot_type`, for tests and diagnostics.
 """
 
+from lfd_env.topology.hitch import Pole, is_clove_hitch
 from lfd_env.topology.knots import (
     KNOT_TYPES,
     alexander_polynomial,
@@ -18,6 +19,8 @@ from lfd_env.topology.knots import (
 )
 
 __all__ = [
+    "Pole",
+    "is_clove_hitch",
     "KNOT_TYPES",
     "alexander_polynomial",
     "crossing_number_upper_bound",
