@@ -18,6 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
+from policies.registration._blas import single_threaded_blas
 from policies.registration._checks import as_axis_coefs, as_cloud
 from policies.registration._operators import CloudOps, cloud_ops, is_flat, scale_ops
 from policies.registration.downsample import cap_points, voxel_downsample
@@ -61,7 +62,11 @@ class RegistrationLibrary:
         self._centres = np.array([0.5 * (c.min(axis=0) + c.max(axis=0)) for c in self.clouds])
         self._extents = np.array([float(np.ptp(c, axis=0).max()) for c in self.clouds])
         self._flat = np.array([is_flat(c - ctr) for c, ctr in zip(self.clouds, self._centres)])
-        self._ops: list[CloudOps | None] = [
+        with single_threaded_blas():
+            self._ops = self._build_ops()
+
+    def _build_ops(self) -> list[CloudOps | None]:
+        return [
             None if flat else cloud_ops(c - ctr, self._rot, self.settings.n_modes)
             for c, ctr, flat in zip(self.clouds, self._centres, self._flat)
         ]
@@ -89,7 +94,10 @@ class RegistrationLibrary:
         Raises:
             ValueError: on a bad scene cloud.
         """
-        y = self._prepare(y, "y")
+        with single_threaded_blas():
+            return self._costs(self._prepare(y, "y"))
+
+    def _costs(self, y: np.ndarray) -> np.ndarray:
         cy = 0.5 * (y.min(axis=0) + y.max(axis=0))
         yc = y - cy
         out = np.empty(len(self))

@@ -31,6 +31,7 @@ from typing import Protocol
 
 import numpy as np
 
+from policies.registration._blas import single_threaded_blas
 from policies.registration._checks import as_axis_coefs, as_cloud, as_scalar
 from policies.registration._operators import CloudOps, cloud_ops, is_flat
 from policies.registration.downsample import cap_points
@@ -447,7 +448,11 @@ def tps_rpm_bij(x: np.ndarray, y: np.ndarray, settings: str | RpmSettings = "def
         ValueError: on bad clouds (empty, NaN, wrong shape, fewer than 4 points, no extent),
             unknown or bad settings, or a flat cloud with a zero ``rot_reg`` component.
     """
-    s = resolve_settings(settings, **overrides)
+    with single_threaded_blas():
+        return _tps_rpm_bij(x, y, resolve_settings(settings, **overrides))
+
+
+def _tps_rpm_bij(x: np.ndarray, y: np.ndarray, s: RpmSettings) -> RegistrationResult:
     x = cap_points(as_cloud(x, "x", min_points=4), s.max_points)
     y = cap_points(as_cloud(y, "y", min_points=4), s.max_points)
     rot = as_axis_coefs(s.rot_reg, "rot_reg")
