@@ -328,7 +328,7 @@ def simplify(seq_cid: list[int], seq_over: list[bool], signs: list[int]) -> Diag
     return Diagram([ren[c] for c in cid], ovr, [int(signs[c]) for c in keep])
 
 
-def knot_diagram(points: np.ndarray, max_tries: int = 6) -> Diagram:
+def knot_diagram(points: np.ndarray, max_tries: int = 6, directions: np.ndarray | None = None) -> Diagram:
     """Close a rope, project it generically and return its simplified knot diagram.
 
     Projection choice: the directions of :func:`projection_directions` are tried in order;
@@ -341,6 +341,7 @@ def knot_diagram(points: np.ndarray, max_tries: int = 6) -> Diagram:
     Args:
         points: ``(n, 3)`` rope, end to end (validated here).
         max_tries: number of candidate directions to try at most.
+        directions: ``(k, 3)`` candidate directions to use instead (tests, diagnostics).
 
     Returns:
         The simplified :class:`Diagram`.
@@ -348,7 +349,9 @@ def knot_diagram(points: np.ndarray, max_tries: int = 6) -> Diagram:
     p = check_polyline(points)
     closure = close_rope(p)
     best: tuple[float, Projection, np.ndarray] | None = None
-    for v in projection_directions(closure)[:max_tries]:
+    cands = projection_directions(closure) if directions is None else np.asarray(directions, float)
+    for v in cands[:max_tries]:
+        v = v / np.linalg.norm(v)
         pr = project(closure.polygon, v)
         if best is None or pr.quality > best[0]:
             best = (pr.quality, pr, v)
