@@ -501,12 +501,37 @@ def test_near_degenerate_geometry():
     for v in projection_directions(cl):
         from lfd_env.topology.knots import classify_diagram
         assert classify_diagram(knot_diagram(r, directions=v[None])) == "3_1"
-    # two crossings almost coincide: a straight strand passing 1e-6 m from a crossing of the knot
-    d = knot_diagram(r)
-    e1 = np.cross(d.direction, [0.3, 0.5, 0.7]); e1 /= np.linalg.norm(e1)
+    # two crossings almost on top of each other: the rope's end comes back over the knot
+    # (5 cm above it) through a crossing point of the knot as seen from above (+z): a triple
+    # point of the top view, 1e-9 m off
+    core = r[3:-2]
+    x2 = core[:, :2]
+    hit = None
+    for i in range(len(x2) - 1):
+        for j in range(i + 2, len(x2) - 1):
+            a, b, c, d = x2[i], x2[i + 1], x2[j], x2[j + 1]
+            m = np.array([b - a, c - d]).T
+            if abs(np.linalg.det(m)) < 1e-12:
+                continue
+            st = np.linalg.solve(m, c - a)
+            if 0 < st[0] < 1 and 0 < st[1] < 1:
+                hit = a + st[0] * (b - a)
+                break
+        if hit is not None:
+            break
+    assert hit is not None
+    end = r[-1]
+    back = np.array([[end[0], end[1] - 0.05, 0.05], [hit[0] + 0.3, hit[1] + 1e-9, 0.05],
+                     [hit[0] - 0.3, hit[1] + 1e-9, 0.05], [-0.9, -0.1, 0.05]])
+    rr = np.concatenate([r, back])
+    z = np.array([0.0, 0.0, 1.0])
+    cl = close_rope(check_polyline(rr))
+    assert project(cl.polygon, z).quality < 1
+    d = knot_diagram(rr, directions=np.stack([z, projection_directions(cl)[0]]))
+    assert not np.allclose(d.direction, z)
+    assert knot_type(rr) == "3_1"
     for _ in range(5):
-        p = perturb(r, rng)
-        assert knot_type(p) == "3_1"
+        assert knot_type(perturb(rr, rng)) == "3_1"
 
 
 def test_deterministic():
