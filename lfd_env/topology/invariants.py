@@ -263,7 +263,8 @@ def signature_from_diagram(d: Diagram) -> int:
     ``mu`` sums ``eta`` over the crossings whose oriented smoothing joins the black corners.
     Then ``sigma = mu - sign(G)`` (the sign of the Gordon-Litherland ``sign(G) - mu`` flipped
     so that the right-handed trefoil has signature ``-2``). The result does not depend on
-    which colour is called white (checked in the tests).
+    which colour is called white (checked during development on torus knots and 4_1; the
+    tests check known values and independence of the projection).
     """
     n = d.n_crossings
     if n == 0:
