@@ -107,7 +107,7 @@ def run(quick: bool) -> Section:
         t_build, lib = _best_time(lambda: RegistrationLibrary(clouds), 1)
         lib.costs(scene)
         t, _ = _best_time(lambda: lib.costs(scene), reps)
-        rows.append({"case": f"lookup: costs() over library (build {t_build:.2f} s)", "points": 150, "settings": "lookup", "time_s": t, "x_baseline": t / base, "held_out_mean_mm": None, "held_out_max_mm": None})
+        rows.append({"case": f"lookup: costs() over {k} segments (build {t_build:.2f} s)", "points": 150, "settings": "lookup", "time_s": t, "x_baseline": t / base, "held_out_mean_mm": None, "held_out_max_mm": None})
 
     for label, truth in (("rigid", _rigid), ("bend", _bend)):
         x = rope_cloud(300, seed=1)

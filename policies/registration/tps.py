@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from policies.registration._blas import single_threaded_blas
 from policies.registration._checks import as_axis_coefs, as_cloud, as_scalar
 
 #: Relative singular-value tolerance below which ``[1 X]`` counts as rank deficient.
@@ -218,6 +219,11 @@ def tps_fit(
             well-posed); or any other ill-posed combination (e.g. too many zero weights with
             ``bend_coef == 0``).
     """
+    with single_threaded_blas():
+        return _tps_fit(x, y, bend_coef, rot_coef, weights)
+
+
+def _tps_fit(x: np.ndarray, y: np.ndarray, bend_coef: float, rot_coef: float | np.ndarray, weights: np.ndarray | None) -> ThinPlateSpline:
     x = as_cloud(x, "x", min_points=4)
     y = as_cloud(y, "y")
     if y.shape != x.shape:
