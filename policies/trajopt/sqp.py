@@ -49,7 +49,7 @@ class SQPSettings:
     penalty_increase: float = 10.0
     max_penalty_increases: int = 5
     min_approx_improve: float = 1e-4
-    min_approx_improve_frac: float = 1e-6
+    min_approx_improve_frac: float = 1e-4
     improve_ratio: float = 0.25
     violation_tol: float = 5e-4
     start_fixed: bool = False
