@@ -158,13 +158,23 @@ def test_both_arms_avoid_each_other(model):
 
 
 def test_exclude_held_object(model):
-    box = '<body name="box" pos="0.6 -0.2 0.85"><geom type="box" size="0.03 0.03 0.03" contype="1" conaffinity="1"/></body>'
+    box = ('<body name="box" pos="0.6 -0.2 0.85">'
+           '<geom type="box" size="0.03 0.03 0.03" contype="1" conaffinity="1"/></body>')
     m = build_model(SceneSpec(props_xml=box))
     target = down_pose([0.6, -0.2, 0.85 - 0.051])  # the tool point inside the box
     blocked = solve_ik(m, target, "right", restarts=0)
     assert blocked.report.min_distance >= 0.02 - 5e-4 and blocked.report.pos_err.max() > 0.01
     held = solve_ik(m, target, "right", exclude_bodies=("box",))
     assert held.ok
+
+
+def test_ik_stays_near_its_initialisation(model, rng):
+    q_true = CENTRE["right"]
+    target = fk_targets(model, ("right",), q_true[None])[0, 0]
+    init = q_true + rng.normal(0.0, 0.05, 7)
+    res = solve_ik(model, target, "right", init_q=init, restarts=0)
+    assert res.ok and res.q.shape == (7,)
+    assert np.abs(res.q - init).max() < 0.2  # the redundant arm does not wander off
 
 
 def test_rope_flex_is_ignored():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -73,13 +74,28 @@ def plan(model: mujoco.MjModel, targets: Any, init_q: Any, *, arms: Sequence[str
     settings = settings or SQPSettings()
 
     kin = Kinematics(model, arms, full)
+    return _solve(kin, tg, q_init, d_safe=d_safe, pos_weight=pos_weight, rot_weight=rot_weight,
+                  check_margin=check_margin, rows=rows, exclude_bodies=exclude_bodies,
+                  pos_tol=pos_tol, rot_tol=rot_tol, settings=settings, t0=t0)
+
+
+def _solve(kin: Kinematics, tg: np.ndarray, q_init: np.ndarray, *, d_safe: float, pos_weight: float,
+           rot_weight: float, check_margin: float, rows: int, exclude_bodies: Iterable[str],
+           pos_tol: float, rot_tol: float, settings: SQPSettings, t0: float,
+           step_weight: np.ndarray | None = None, reported: slice = slice(None)) -> PlanResult:
+    """Run the SQP on validated input; report on the steps ``reported``."""
     checker = CollisionChecker(kin, exclude_bodies)
+    checked = None
+    if step_weight is not None:
+        checked = np.asarray(step_weight) > 0
     problem = TrajectoryProblem(kin, checker, tg, pos_weight=pos_weight, rot_weight=rot_weight,
-                                d_safe=d_safe, d_check=d_safe + check_margin, rows=rows)
+                                d_safe=d_safe, d_check=d_safe + check_margin, rows=rows,
+                                step_weight=step_weight, checked_steps=checked)
     q0 = prepare_init(q_init, kin)
     out = optimise(problem, q0, kin.lower, kin.upper, settings)
-    return PlanResult(out.q, arms, kin.joint_names,
-                      _report(problem, out, pos_tol, rot_tol, settings, time.perf_counter() - t0))
+    report = _report(problem, out, pos_tol, rot_tol, settings, reported)
+    report.solve_time = time.perf_counter() - t0
+    return PlanResult(out.q[reported], kin.arms, kin.joint_names, report)
 
 
 def prepare_init(q: np.ndarray, kin: Kinematics) -> np.ndarray:
@@ -93,11 +109,12 @@ def prepare_init(q: np.ndarray, kin: Kinematics) -> np.ndarray:
 
 
 def _report(problem: TrajectoryProblem, out: Any, pos_tol: float, rot_tol: float,
-            settings: SQPSettings, elapsed: float) -> PlanReport:
-    errs = out.evaluation.errors
+            settings: SQPSettings, reported: slice) -> PlanReport:
+    errs = out.evaluation.errors[reported]
     pos_err = np.linalg.norm(errs[..., :3], axis=-1)
     rot_err = rotation_angle(errs[..., 3:].reshape(-1, 3)).reshape(pos_err.shape)
     dmin, names = problem.min_distances(out.q)
+    dmin, names = dmin[reported], names[reported]
     i = int(np.argmin(dmin))
     reached = bool((pos_err <= pos_tol).all() and (rot_err <= rot_tol).all())
     if out.evaluation.violation > settings.violation_tol:
@@ -111,12 +128,18 @@ def _report(problem: TrajectoryProblem, out: Any, pos_tol: float, rot_tol: float
     return PlanReport(status=status, converged=out.converged, pos_err=pos_err, rot_err=rot_err,
                       min_distance=float(dmin[i]), min_distance_per_step=dmin, closest_pair=names[i],
                       iterations=out.iterations, qp_solves=out.qp_solves, penalty=out.penalty,
-                      merit=out.evaluation.merit(out.penalty), solve_time=elapsed)
+                      merit=out.evaluation.merit(out.penalty), solve_time=0.0)
 
 
 def solve_ik(model: mujoco.MjModel, target_pose: Any, arm: str, init_q: Any = None, qpos: Any = None,
-             *, restarts: int = 5, seed: int = 0, **kwargs: Any) -> PlanResult:
-    """Joint values of one arm that put its tool frame at ``target_pose`` (T = 1 of :func:`plan`).
+             *, restarts: int = 5, seed: int = 0, d_safe: float = 0.02, pos_weight: float = 100.0,
+             rot_weight: float = 10.0, check_margin: float = 0.04, exclude_bodies: Iterable[str] = (),
+             pos_tol: float = 0.005, rot_tol: float = 0.02, settings: SQPSettings | None = None) -> PlanResult:
+    """Joint values of one arm that put its tool frame at ``target_pose``, near ``init_q``.
+
+    The same SQP as :func:`plan` on a two-step trajectory whose first step is held at
+    ``init_q`` (and carries no pose cost): the joint-step cost then keeps the solution close to
+    ``init_q`` among the arm's redundant solutions.
 
     Args:
         model: the scene's compiled model.
@@ -125,27 +148,34 @@ def solve_ik(model: mujoco.MjModel, target_pose: Any, arm: str, init_q: Any = No
         init_q: starting joint values (7,); default: the arm's values in ``qpos``.
         qpos: full configuration for everything else (see :func:`plan`).
         restarts: random restarts (uniform within the joint limits) tried while the result
-            misses the target or collides.
+            misses the target or collides; the best result is returned.
         seed: seed of the restarts' random generator.
-        **kwargs: passed to :func:`plan` (``d_safe``, ``pos_tol``, weights, ...).
+        d_safe, pos_weight, rot_weight, check_margin, exclude_bodies, pos_tol, rot_tol,
+            settings: as for :func:`plan`.
 
     Returns:
-        The best result found; its ``q`` has shape (7,) and its report covers one step.
+        The best result found; its ``q`` has shape (7,) and its report covers the one pose.
 
     Raises:
-        ValueError: on a malformed pose or ``init_q``.
+        ValueError: on a malformed pose, ``init_q`` or ``qpos``.
     """
     t0 = time.perf_counter()
     arms = validate.check_arms((arm,))
     pose = validate.check_pose(target_pose, "target_pose")
-    kin = Kinematics(model, arms, None if qpos is None else validate.check_joints(qpos, (model.nq,), "qpos"))
+    full = None if qpos is None else validate.check_joints(qpos, (model.nq,), "qpos")
+    d_safe = validate.check_positive(d_safe, "d_safe")
+    kin = Kinematics(model, arms, full)
     q = kin.nominal_q if init_q is None else validate.check_joints(init_q, (7,), "init_q")
+    settings = replace(settings or SQPSettings(), start_fixed=True)
     rng = np.random.default_rng(seed)
     lo = np.where(kin.continuous, -np.pi, kin.lower)
     hi = np.where(kin.continuous, np.pi, kin.upper)
     best: PlanResult | None = None
-    for attempt in range(restarts + 1):
-        res = plan(model, pose[None], q[None], arms=arms, qpos=qpos, **kwargs)
+    for _ in range(restarts + 1):
+        res = _solve(kin, np.stack([pose, pose])[:, None], np.stack([q, q]), d_safe=d_safe,
+                     pos_weight=pos_weight, rot_weight=rot_weight, check_margin=check_margin, rows=8,
+                     exclude_bodies=exclude_bodies, pos_tol=pos_tol, rot_tol=rot_tol, settings=settings,
+                     t0=t0, step_weight=np.array([0.0, 1.0]), reported=slice(1, 2))
         if best is None or _ik_score(res) < _ik_score(best):
             best = res
         if best.ok:

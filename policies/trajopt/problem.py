@@ -52,15 +52,21 @@ class TrajectoryProblem:
         d_safe: safety distance (m).
         d_check: pairs closer than this are linearised (m).
         rows: collision rows per step in the convex subproblem (closest pairs first).
+        step_weight: factor on the pose weights per step (T,); default all ones.
+        checked_steps: steps whose collisions count (T,) bool; default all.
     """
 
     def __init__(self, kin: Kinematics, checker: CollisionChecker, targets: np.ndarray, *,
-                 pos_weight: float, rot_weight: float, d_safe: float, d_check: float, rows: int) -> None:
+                 pos_weight: float, rot_weight: float, d_safe: float, d_check: float, rows: int,
+                 step_weight: np.ndarray | None = None, checked_steps: np.ndarray | None = None) -> None:
         self.kin = kin
         self.checker = checker
         self.targets = targets
         self.T, self.arms = targets.shape[:2]
-        self.w = np.array([pos_weight] * 3 + [rot_weight] * 3)
+        w = np.array([pos_weight] * 3 + [rot_weight] * 3)
+        sw = np.ones(self.T) if step_weight is None else np.asarray(step_weight, dtype=float)
+        self.w = sw[:, None] * w  # (T, 6)
+        self.checked = np.ones(self.T, bool) if checked_steps is None else np.asarray(checked_steps, bool)
         self.d_safe = d_safe
         self.d_check = d_check
         self.rows = rows
@@ -73,13 +79,15 @@ class TrajectoryProblem:
             kin.set_q(q[t])
             for k in range(self.arms):
                 errs[t, k] = pose_error(self.targets[t, k], *kin.tool_pose(k))
+            if not self.checked[t]:
+                continue
             pd = self.checker.distances(self.d_safe + 1e-6)
             if len(pd.dist):
                 gap = self.d_safe - pd.dist
                 hinge += float(np.maximum(gap, 0.0).sum())
                 worst = max(worst, float(gap.max()))
         smooth = float(np.sum(np.diff(q, axis=0) ** 2))
-        pose = float(np.sum(np.abs(errs) * self.w))
+        pose = float(np.sum(np.abs(errs) * self.w[:, None, :]))
         return Evaluation(smooth, pose, hinge, worst if np.isfinite(worst) else -self.d_check, errs)
 
     def linearise(self, q: np.ndarray, penalty: float) -> SubproblemData:
@@ -96,8 +104,10 @@ class TrajectoryProblem:
                 jp, jr = kin.tool_jacobian(k)
                 cols = slice(7 * k, 7 * k + 7)
                 e, Je = pose_error_jacobian(self.targets[t, k], *kin.tool_pose(k), jp[:, cols], jr[:, cols])
-                E0[k, t] = self.w * e
-                J[k, t] = self.w[:, None] * Je
+                E0[k, t] = self.w[t] * e
+                J[k, t] = self.w[t][:, None] * Je
+            if not self.checked[t]:
+                continue
             pd = self.checker.distances(self.d_check)
             if len(pd.dist):
                 keep = np.argsort(pd.dist)[:K]
