@@ -10,7 +10,13 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
+import os
+
+# Headless machines have no display: render with EGL unless the user chose a backend.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+import gymnasium as gym  # noqa: E402
 
 __version__ = "0.1.0"
 

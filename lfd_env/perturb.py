@@ -1,8 +1,10 @@
 """The paper's perturbation: points evenly spaced along the rope, each dragged horizontally.
 
-Each chosen vertex is held by a ``connect`` constraint to a mocap body, the mocap bodies move in
-straight lines by ``distance`` in independent random horizontal directions, and then the rope
-is released and settles. The drag is physical, so strands never pass through each other.
+The chosen vertices are dragged one after another, as a person would: each is held by a
+``connect`` constraint to a mocap body that moves in a straight line by ``distance`` in a
+random horizontal direction, then released; the rope settles at the end. The drag is physical,
+so strands never pass through each other. (Dragging all points at once pulls the rope taut
+between handles that move apart, and it springs back when released.)
 """
 
 from __future__ import annotations
@@ -55,16 +57,16 @@ def drag(physics: Physics, distance: float, points: int, rng: np.random.Generato
     disp = distance * np.stack([np.cos(theta), np.sin(theta)], axis=1)
     if distance == 0:
         return disp
-    mocap = hold_vertices(physics, idx)
-    start = d.mocap_pos[mocap].copy()
     n_steps = int(np.ceil(max(MIN_DRAG_TIME, distance / DRAG_SPEED) / m.opt.timestep))
-    for i in range(1, n_steps + 1):
-        s = i / n_steps
-        s = s * s * (3 - 2 * s)  # smooth start and stop
-        for k in range(points):
-            d.mocap_pos[mocap[k], :2] = start[k, :2] + s * disp[k]
-        step()
-    release_vertices(physics)
+    for k in range(points):
+        mocap = hold_vertices(physics, idx[k:k + 1])[0]
+        start = d.mocap_pos[mocap].copy()
+        for i in range(1, n_steps + 1):
+            s = i / n_steps
+            s = s * s * (3 - 2 * s)  # smooth start and stop
+            d.mocap_pos[mocap, :2] = start[:2] + s * disp[k]
+            step()
+        release_vertices(physics)
     return disp
 
 

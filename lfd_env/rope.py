@@ -2,8 +2,13 @@
 
 Physical parameters (see DESIGN.md's measurements on MuJoCo 4.0.1):
 
-- length 1.5 m, radius 6 mm (1.2 cm thick, like the paper's rope), 80 vertices (1.9 cm apart:
-  about 1.6 diameters, so a tied knot's strands can lie against each other);
+- length 1.2 m: the PR2 reaches a table top-down within about 0.8 m of its shoulder axes, and
+  the Kinect sees about 1.1 m across the table there, so the rope must lie within about
+  0.3 x 1.1 m to be both reachable and seen whole; a 1.2 m rope does so in a gentle wave
+  (bend radius above 25 cm), a 1.5 m rope only in curls of 6 cm radius. DESIGN's rope-handling
+  measurements (loops, tails of 35-40 cm) were made with 1.2 m;
+- radius 6 mm (1.2 cm thick, like the paper's rope), 64 vertices (1.9 cm apart: about 1.6
+  diameters, so a tied knot's strands can lie against each other);
 - mass 0.06 kg (a light cotton rope);
 - ``young = 1e5`` Pa, i.e. a bending stiffness E I = E pi r^4 / 4 of about 1e-4 N m^2: with
   2e6 Pa the rope sprang back straight after release, with 1e5 a loop stays a loop;
@@ -24,9 +29,9 @@ import numpy as np
 class RopeParams:
     """Physical parameters of the rope (SI units)."""
 
-    length: float = 1.5  # m
+    length: float = 1.2  # m
     radius: float = 0.006  # m
-    vertices: int = 80
+    vertices: int = 64
     mass: float = 0.06  # kg
     young: float = 1e5  # Pa
     poisson: float = 0.3

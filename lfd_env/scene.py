@@ -22,7 +22,7 @@ class TableParams:
     """The table in front of the robot (m)."""
 
     height: float = 0.70  # top surface above the floor
-    front: float = 0.40  # x of the edge nearest the robot, in the base frame
+    front: float = 0.36  # x of the edge nearest the robot, in the base frame
     depth: float = 0.80
     width: float = 1.60
     thickness: float = 0.04
@@ -38,9 +38,9 @@ class TableParams:
 class RobotPose:
     """Joint positions the robot holds outside the action (torso, head) and its home arm pose."""
 
-    torso: float = 0.20  # m, torso lift: shoulders 0.99 m above the floor
+    torso: float = 0.30  # m, torso lift: shoulders 1.09 m above the floor, the head camera sees the table
     head_pan: float = 0.0  # rad
-    head_tilt: float = 1.05  # rad, positive tilts down: the camera looks at the table
+    head_tilt: float = 1.0  # rad, positive tilts down: the camera looks at the table
     #: Arms raised to the sides out of the camera's view: [pan, lift, uroll, elbow, froll, wflex, wroll].
     left_arm: tuple[float, ...] = (1.5, -0.3, 1.6, -1.9, 0.0, -1.0, 0.0)
     right_arm: tuple[float, ...] = (-1.5, -0.3, -1.6, -1.9, 0.0, -1.0, 0.0)

@@ -175,7 +175,8 @@ def test_perturbation_moves_the_rope_by_about_the_distance():
 
     idx = perturbation_indices(len(rope0), 5)
     moved = np.linalg.norm((rope1 - rope0)[idx, :2], axis=1)
-    assert np.all(moved > 0.02) and np.all(moved < 0.08), moved
+    # Each point is dragged 5 cm; dragging its neighbours later moves it too (the rope is nearly taut).
+    assert np.all(moved > 0.02) and 0.03 < moved.mean() < 0.12, moved
     assert np.abs(rope1[:, 2] - rope0[:, 2]).max() < 0.01  # still on the table
     env.close()
 

@@ -52,8 +52,10 @@ def test_close_over_empty_table_is_a_miss():
                    disable_env_checker=True).unwrapped
     env.reset(seed=0)
     rope = env.physics.rope_vertices()
-    p = np.array([0.55, 0.0, rope[0, 2] + 0.005])
-    assert np.linalg.norm(rope[:, :2] - p[:2], axis=1).min() > 0.08  # nothing there
+    grid = np.array([[x, y] for x in np.arange(0.45, 0.66, 0.02) for y in np.arange(-0.3, 0.31, 0.02)])
+    clearance = np.linalg.norm(grid[:, None] - rope[None, :, :2], axis=2).min(axis=1)
+    p = np.array([*grid[np.argmax(clearance)], rope[0, 2] + 0.005])
+    assert clearance.max() > 0.08  # nothing there
     servo_to(env, "right", down_pose(p + [0, 0, 0.1]), gap=0.08, steps=80)
     servo_to(env, "right", down_pose(p), gap=0.08, steps=30)
     info = servo_to(env, "right", down_pose(p), gap=0.0, steps=1)

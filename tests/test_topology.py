@@ -625,3 +625,19 @@ def test_bad_pole():
     for bad in [((0, 0), 0.02, 1.0), ((0, 0, 0), -1.0, 1.0), ((0, 0, 0), 0.02, 0.0), "pole", ((0, 0, np.nan), 0.02, 1)]:
         with pytest.raises(ValueError):
             is_clove_hitch(c, bad)
+
+
+# ----------------------------------------------------------------------------- lifted closure
+
+def test_lift_closure_on_a_flat_table():
+    """A rope on a table closed by lifting its ends: knots stay knots, an end resting on top of a
+    loop is not a knot whichever way it points, and the lift direction is validated."""
+    flat = rope([long_knot(trefoil, 200, spacing=0.02)], tail=0.3)
+    flat[:, 2] *= 0.3  # nearly flat, still layered at the crossings
+    assert knot_type(flat, lift=(0, 0, 1)) == "3_1"
+    over = loop_with_end_over()
+    assert knot_type(over - [0, 0, over[:, 2].min()], lift=(0, 0, 1)) == "unknot"
+    with pytest.raises(ValueError, match="lift"):
+        knot_type(flat, lift=(0, 0, 0))
+    with pytest.raises(ValueError, match="lift"):
+        knot_type(flat, lift=(0, np.nan, 1))

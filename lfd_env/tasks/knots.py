@@ -7,18 +7,23 @@ from typing import Any
 import numpy as np
 
 from lfd_env.env import LfdEnv
-from lfd_env.layouts import bulge_layout
+from lfd_env.layouts import wave_layout
 from lfd_env.rope import RopeParams
 from lfd_env.scene import SceneSpec
 from lfd_env.topology import knot_type
+
+
+#: The rope lies on the table: its ends are closed by lifting them straight up (base frame z).
+UP = (0.0, 0.0, 1.0)
 
 
 class KnotEnv(LfdEnv):
     """A rope lying on the table in front of the PR2, to be tied into ``TARGET_KNOT``.
 
     ## Description
-    The rope (1.5 m, 1.2 cm thick, see :mod:`lfd_env.rope`) lies across the table, bowed away
-    from the robot. The robot sees it as a point cloud from its head camera and handles it with
+    The rope (1.2 m, 1.2 cm thick, see :mod:`lfd_env.rope`) lies across the table in front of
+    the robot in a gentle S (one period of a sine wave, the right half farther away), within
+    reach of both arms and in view of the head camera. The robot sees it as a point cloud from its head camera and handles it with
     both grippers (:mod:`lfd_env.grasp`).
 
     ## Action Space
@@ -36,20 +41,22 @@ class KnotEnv(LfdEnv):
     ``Dict``: ``points`` float32 ``(obs_points, 3)``: the rope's pixels in the head camera's depth
     image, back-projected into the robot base frame (m) and resampled to exactly ``obs_points``;
     ``robot`` float32 ``(16,)``: measured joints in the action's order (grippers: gap in m).
-    ``obs_mode="state"`` adds ``rope`` float32 ``(80, 3)``: the rope's vertices (privileged).
+    ``obs_mode="state"`` adds ``rope`` float32 ``(64, 3)``: the rope's vertices (privileged).
 
     ## Rewards
     Sparse: 1.0 on the step the knot is tied, else 0.
 
     ## Starting State and Randomisation
-    The rope's bow, yaw (+-10 deg) and position (+-3 cm) vary with the seed; the arms start raised
+    The wave's amplitude (10-13 cm) and phase, the rope's yaw (+-5 deg) and position (+-2 cm) vary
+    with the seed; the arms start raised
     to the sides. ``reset(options={"state": s})`` restores a saved state;
     ``options={"perturb": {"distance": d, "points": 5}}`` then drags 5 evenly spaced rope points by
     ``d`` m in random horizontal directions (the paper's perturbation).
 
     ## Success
-    ``knot_type(rope) == TARGET_KNOT`` (:mod:`lfd_env.topology`); ``info["knot_type"]`` reports the
-    current type on every step.
+    ``knot_type(rope, lift=(0, 0, 1)) == TARGET_KNOT`` (:mod:`lfd_env.topology`): the rope is
+    closed by lifting both ends straight up, as a person would check a knot on a table.
+    ``info["knot_type"]`` reports the current type on every step.
 
     ## Episode End
     Terminates on success; truncated by the time limit or by a physics error
@@ -68,9 +75,9 @@ class KnotEnv(LfdEnv):
     def _layout(self, rng: np.random.Generator) -> None:
         spec = self.spec_scene
         z = spec.table.height + spec.rope.radius + 0.0005
-        pts = bulge_layout(spec.rope.length, spec.rope.vertices, centre_x=0.72,
-                           bulge=rng.uniform(0.45, 0.55), yaw=np.deg2rad(rng.uniform(-10, 10)),
-                           offset=tuple(rng.uniform(-0.03, 0.03, size=2)), z=z)
+        pts = wave_layout(spec.rope.length, spec.rope.vertices, centre_x=0.57,
+                          amplitude=rng.uniform(0.10, 0.13), periods=1.0, phase=rng.uniform(-0.2, 0.2),
+                          yaw=np.deg2rad(rng.uniform(-5, 5)), offset=tuple(rng.uniform(-0.02, 0.02, size=2)), z=z)
         # layout is in the base frame; the base sits at the world origin (raised 0.051 m)
         base = self.physics.base_pose()
         world = pts.copy()
@@ -78,7 +85,7 @@ class KnotEnv(LfdEnv):
         self.physics.set_rope_vertices(world)
 
     def _evaluate(self) -> dict[str, Any]:
-        kt = knot_type(self.physics.rope_vertices())
+        kt = knot_type(self.physics.rope_vertices(), lift=UP)
         return {"success": kt == self.TARGET_KNOT, "knot_type": kt}
 
 

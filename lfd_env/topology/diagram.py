@@ -95,7 +95,7 @@ class Closure:
     axis: np.ndarray
 
 
-def close_rope(points: np.ndarray) -> Closure:
+def close_rope(points: np.ndarray, lift: np.ndarray | None = None) -> Closure:
     """Close an open rope through a closure outside its bounding sphere.
 
     Convention: let ``c`` be the centroid of the vertices and ``R`` the largest distance of a
@@ -105,12 +105,21 @@ def close_rope(points: np.ndarray) -> Closure:
     (the shorter way; if the far points are antipodal, through a deterministic perpendicular).
     Only the radial extensions can pass near the rope; the arc is outside the bounding sphere.
 
+    With ``lift`` (a direction, e.g. ``(0, 0, 1)`` for a rope lying on a table) both ends are
+    instead extended along ``lift`` to ``2 R`` beyond the rope's highest point in that
+    direction and joined there by a straight segment: the rope is closed as if both ends were
+    lifted straight up, so an end lying inside a loop on the table is judged by what lies
+    above it (nothing, unless it was tucked under a strand), not by which way it points.
+
     Args:
         points: validated ``(n, 3)`` rope.
+        lift: optional closure direction (any length; normalised here).
 
     Returns:
         The :class:`Closure`.
     """
+    if lift is not None:
+        return _close_upward(points, lift)
     c = points.mean(axis=0)
     rad = np.linalg.norm(points - c, axis=1)
     big = CLOSURE_FACTOR * float(rad.max())
@@ -138,6 +147,23 @@ def close_rope(points: np.ndarray) -> Closure:
     poly = np.concatenate([points, arc], axis=0)
     normal = np.cross(ub, w)
     return Closure(poly, points.shape[0], _unit(normal), ub)
+
+
+def _close_upward(points: np.ndarray, lift: np.ndarray) -> Closure:
+    u = np.asarray(lift, dtype=float).reshape(-1)
+    if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-12:
+        raise ValueError(f"lift must be a finite non-zero 3-vector, got {lift!r}")
+    u = _unit(u)
+    c = points.mean(axis=0)
+    big = CLOSURE_FACTOR * float(np.linalg.norm(points - c, axis=1).max())
+    top = float((points @ u).max()) + big
+    a, b = points[0], points[-1]
+    far_a = a + (top - a @ u) * u
+    far_b = b + (top - b @ u) * u
+    across = (far_a - far_b) - ((far_a - far_b) @ u) * u
+    axis = _unit(across) if np.linalg.norm(across) > 1e-9 * big else _perpendicular(u)
+    poly = np.concatenate([points, far_b[None], far_a[None]], axis=0)
+    return Closure(poly, points.shape[0], u, axis)
 
 
 # Fixed, deterministic tilts of the projection direction in the closure frame.
@@ -328,7 +354,8 @@ def simplify(seq_cid: list[int], seq_over: list[bool], signs: list[int]) -> Diag
     return Diagram([ren[c] for c in cid], ovr, [int(signs[c]) for c in keep])
 
 
-def knot_diagram(points: np.ndarray, max_tries: int = 6, directions: np.ndarray | None = None) -> Diagram:
+def knot_diagram(points: np.ndarray, max_tries: int = 6, directions: np.ndarray | None = None,
+                 lift: np.ndarray | None = None) -> Diagram:
     """Close a rope, project it generically and return its simplified knot diagram.
 
     Projection choice: the directions of :func:`projection_directions` are tried in order;
@@ -342,12 +369,13 @@ def knot_diagram(points: np.ndarray, max_tries: int = 6, directions: np.ndarray 
         points: ``(n, 3)`` rope, end to end (validated here).
         max_tries: number of candidate directions to try at most.
         directions: ``(k, 3)`` candidate directions to use instead (tests, diagnostics).
+        lift: close by lifting both ends along this direction (see :func:`close_rope`).
 
     Returns:
         The simplified :class:`Diagram`.
     """
     p = check_polyline(points)
-    closure = close_rope(p)
+    closure = close_rope(p, lift)
     best: tuple[float, Projection, np.ndarray] | None = None
     cands = projection_directions(closure) if directions is None else np.asarray(directions, float)
     for v in cands[:max_tries]:

@@ -92,7 +92,7 @@ def classify_diagram(d: Diagram) -> str:
     return "other"
 
 
-def knot_type(points: np.ndarray) -> str:
+def knot_type(points: np.ndarray, *, lift: np.ndarray | None = None) -> str:
     """Identify the knot tied in a rope.
 
     The open rope is closed outside its bounding sphere (each end extended radially away from
@@ -113,8 +113,13 @@ def knot_type(points: np.ndarray) -> str:
 
     Either chirality gives the same name.
 
+    For a rope lying on a table pass ``lift=(0, 0, 1)`` (the table's up direction): the ends
+    are then closed by lifting them straight up instead of radially, which is what the
+    environments do (an end resting inside a loop is otherwise ambiguous).
+
     Args:
         points: ``(n, 3)`` rope vertices from one end to the other (n >= 4).
+        lift: optional closure direction (see :func:`lfd_env.topology.diagram.close_rope`).
 
     Returns:
         One of ``"unknot", "3_1", "4_1", "5_1", "5_2", "square", "granny", "other"``.
@@ -122,7 +127,7 @@ def knot_type(points: np.ndarray) -> str:
     Raises:
         ValueError: bad input (see :func:`lfd_env.topology.diagram.check_polyline`).
     """
-    return classify_diagram(knot_diagram(points))
+    return classify_diagram(knot_diagram(points, lift=lift))
 
 
 def alexander_polynomial(points: np.ndarray) -> tuple[int, ...]:
