@@ -1,0 +1,83 @@
+"""The base of scripted demonstrators: privileged policies that plan one segment at a time.
+
+A segment follows the paper's pattern: look (read the rope), grasp, move, release. At the start
+of each segment the demonstrator reads the privileged rope state from the observation
+(``obs_mode="state"``), plans gripper keyframes relative to rope features
+(:meth:`ScriptedDemonstrator.keyframes`), turns them into joint targets
+(:func:`policies.scripted.motion.plan_segment`) and then emits one target per step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from lfd_env import robot
+from policies.scripted.motion import Keyframe, SegmentPlan, plan_segment
+from policies.scripted.rope_features import down_pose
+
+#: Where the grippers wait between segments: raised beside the table, out of the camera's view.
+READY = {
+    "left": down_pose(np.array([0.35, 0.5, 0.9]), np.array([1.0, 0.0, 0.0])),
+    "right": down_pose(np.array([0.35, -0.5, 0.9]), np.array([1.0, 0.0, 0.0])),
+}
+
+
+class ScriptedDemonstrator:
+    """Base class. Subclasses set :attr:`SEGMENTS` and implement :meth:`keyframes`.
+
+    Attributes:
+        privileged: always True: scripted demonstrators read the object state.
+        segment: index of the segment being executed (-1 before the first).
+        segment_started: True on the step whose action is the first of a new segment
+            (the recorder snapshots the "look" then).
+        done: True once every segment has been executed (``act`` then holds still).
+        plans: the executed :class:`SegmentPlan` of each segment.
+    """
+
+    privileged = True
+    SEGMENTS: tuple[str, ...] = ()
+
+    def __init__(self, env: Any) -> None:
+        self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+        if self.env.obs_mode != "state":
+            raise ValueError("scripted demonstrators read the rope state: make the env with obs_mode='state'")
+        if self.env.control_mode != "pd_joint_pos":
+            raise ValueError("scripted demonstrators emit joint targets: use control_mode='pd_joint_pos'")
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start again from the first segment."""
+        self.segment = -1
+        self.segment_started = False
+        self.done = False
+        self.plans: list[SegmentPlan] = []
+        self._step = 0
+
+    def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
+        """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
+        raise NotImplementedError
+
+    def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """The next joint-target action (pd_joint_pos)."""
+        env = self.env
+        c = env.controller
+        self.segment_started = False
+        if self.done:
+            return c.normalise(c.target).astype(np.float32)
+        if self.segment < 0 or self._step >= len(self.plans[-1].joints):
+            self.segment += 1
+            if self.segment >= len(self.SEGMENTS):
+                self.done = True
+                return c.normalise(c.target).astype(np.float32)
+            rope = np.asarray(observation["rope"], dtype=float)
+            kfs = self.keyframes(self.segment, rope)
+            gaps = {a: float(c.target[c.grip_idx[a]]) for a in robot.ARMS}
+            self.plans.append(plan_segment(env.model, env.data.qpos.copy(), c.target.copy(), gaps, kfs,
+                                           env.control_dt))
+            self._step = 0
+            self.segment_started = True
+        q = self.plans[-1].joints[self._step]
+        self._step += 1
+        return c.normalise(q).astype(np.float32)
