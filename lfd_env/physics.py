@@ -67,6 +67,29 @@ class Physics:
         """The 4x4 pose of an arm's tool frame in the robot base frame."""
         return self.base_inv() @ self._site_pose(self.tool_site[arm])
 
+    def tool_poses_at(self, joints16: np.ndarray) -> np.ndarray:
+        """Tool frames (2, 4, 4) [left, right] in the base frame if the arms were at ``joints16``.
+
+        ``joints16`` is in the action's order; the current torso and head are used. The
+        simulation is not touched (a scratch ``MjData``).
+        """
+        if not hasattr(self, "_scratch"):
+            self._scratch = mujoco.MjData(self.model)
+        d = self._scratch
+        d.qpos[:] = self.data.qpos
+        for k, arm in enumerate(robot.ARMS):
+            for i, n in enumerate(robot.arm_joint_names(arm)):
+                d.qpos[self.joint_qadr[n]] = joints16[8 * k + i]
+        mujoco.mj_kinematics(self.model, d)
+        out = np.empty((2, 4, 4))
+        Ti = self.base_inv()
+        for k, arm in enumerate(robot.ARMS):
+            T = np.eye(4)
+            T[:3, :3] = d.site_xmat[self.tool_site[arm]].reshape(3, 3)
+            T[:3, 3] = d.site_xpos[self.tool_site[arm]]
+            out[k] = Ti @ T
+        return out
+
     def _site_pose(self, site: int) -> np.ndarray:
         T = np.eye(4)
         T[:3, :3] = self.data.site_xmat[site].reshape(3, 3)

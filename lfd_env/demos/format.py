@@ -1,0 +1,217 @@
+"""The demonstration file format (HDF5) and its validating loader.
+
+Layout (``h5py`` groups and datasets)::
+
+    /                       attrs: format="lfd-env demonstrations", format_version=1, task_id,
+                                   created, command, versions (JSON)
+    /demo_000               attrs: seed, demonstrator, success, final_knot_type (if any)
+    /demo_000/seg_00        attrs: name, index
+        look_points   (N, 3)  float32  the head camera's cloud at the segment's start (base frame, m)
+        state         (S,)    float64  the environment state then (LfdEnv.get_state)
+        actions       (T, 16) float32  the actions sent, exactly (bit-exact replay)
+        joints        (T, 16) float64  the joint targets they mean [left arm 7, gap, right arm 7, gap]
+        tool_poses    (T, 2, 4, 4) float64  tool frames of the targets [left, right], base frame
+        gripper       (T, 2)  float64  gripper gap commands [left, right] (m)
+
+Every problem found on load raises :class:`DemoFileError` naming the file, the group and what
+is wrong.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FORMAT_NAME = "lfd-env demonstrations"
+FORMAT_VERSION = 1
+N_JOINTS = 16
+
+
+class DemoFileError(ValueError):
+    """A demonstration file is missing, corrupt, truncated or does not match the schema."""
+
+
+@dataclass
+class Segment:
+    """One segment of a demonstration: look, grasp, move, release."""
+
+    name: str
+    look_points: np.ndarray
+    state: np.ndarray
+    actions: np.ndarray
+    joints: np.ndarray
+    tool_poses: np.ndarray
+    gripper: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.look_points = np.asarray(self.look_points, dtype=np.float32)
+        self.state = np.asarray(self.state, dtype=np.float64)
+        self.actions = np.asarray(self.actions, dtype=np.float32)
+        self.joints = np.asarray(self.joints, dtype=np.float64)
+        self.tool_poses = np.asarray(self.tool_poses, dtype=np.float64)
+        self.gripper = np.asarray(self.gripper, dtype=np.float64)
+        problems = _segment_problems(self)
+        if problems:
+            raise ValueError(f"segment {self.name!r}: " + "; ".join(problems))
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps."""
+        return len(self.actions)
+
+
+@dataclass
+class Demonstration:
+    """An ordered list of segments and what produced them."""
+
+    segments: list[Segment]
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class DemoLibrary:
+    """The demonstrations of one task (one file)."""
+
+    task_id: str
+    demos: list[Demonstration]
+    attrs: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    def segments(self) -> list[tuple[int, int, Segment]]:
+        """Every segment as (demo index, segment index, segment)."""
+        return [(i, k, s) for i, d in enumerate(self.demos) for k, s in enumerate(d.segments)]
+
+
+def _segment_problems(s: Segment) -> list[str]:
+    out = []
+    T = len(s.actions)
+    checks = [
+        ("look_points", s.look_points, (None, 3)),
+        ("state", s.state, (None,)),
+        ("actions", s.actions, (T, N_JOINTS)),
+        ("joints", s.joints, (T, N_JOINTS)),
+        ("tool_poses", s.tool_poses, (T, 2, 4, 4)),
+        ("gripper", s.gripper, (T, 2)),
+    ]
+    for name, arr, shape in checks:
+        if arr.ndim != len(shape) or any(e is not None and a != e for a, e in zip(arr.shape, shape)):
+            want = "(" + ", ".join("n" if e is None else str(e) for e in shape) + ")"
+            out.append(f"{name} has shape {arr.shape}, expected {want}")
+        elif not np.all(np.isfinite(arr)):
+            out.append(f"{name} contains NaN or infinite values")
+    if T == 0:
+        out.append("no steps")
+    if len(s.look_points) == 0:
+        out.append("look_points is empty")
+    return out
+
+
+def save_demos(path: str | Path, task_id: str, demos: list[Demonstration],
+               attrs: dict[str, Any] | None = None) -> Path:
+    """Write demonstrations of ``task_id`` to ``path`` (overwritten) and return the path."""
+    import h5py
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT_NAME
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["task_id"] = task_id
+        f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        for k, v in (attrs or {}).items():
+            f.attrs[k] = v if isinstance(v, (str, int, float, bool, np.number)) else json.dumps(v)
+        for i, demo in enumerate(demos):
+            g = f.create_group(f"demo_{i:03d}")
+            for k, v in demo.attrs.items():
+                g.attrs[k] = v if isinstance(v, (str, int, float, bool, np.number)) else json.dumps(v)
+            for k, seg in enumerate(demo.segments):
+                sg = g.create_group(f"seg_{k:02d}")
+                sg.attrs["name"] = seg.name
+                sg.attrs["index"] = k
+                for name in ("look_points", "state", "actions", "joints", "tool_poses", "gripper"):
+                    sg.create_dataset(name, data=getattr(seg, name), compression="gzip", compression_opts=4)
+    tmp.replace(path)  # never leave a half-written file under the real name
+    return path
+
+
+def load_demos(path: str | Path, task_id: str | None = None) -> DemoLibrary:
+    """Load and validate a demonstration file.
+
+    Args:
+        path: the ``.h5`` file.
+        task_id: if given, the file must hold demonstrations of this task.
+
+    Raises:
+        DemoFileError: missing, unreadable, corrupt or truncated file; wrong format or
+            version; another task; a missing group, dataset or attribute; a wrong shape or
+            dtype; NaN values; no demonstrations.
+    """
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise DemoFileError(f"{path}: no such demonstration file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise DemoFileError(f"{path}: not a readable HDF5 file (corrupt or truncated?): {e}") from None
+    with f:
+        fmt = f.attrs.get("format")
+        if fmt != FORMAT_NAME:
+            raise DemoFileError(f"{path}: not an lfd-env demonstration file (format attribute {fmt!r})")
+        ver = int(f.attrs.get("format_version", -1))
+        if ver != FORMAT_VERSION:
+            raise DemoFileError(f"{path}: format version {ver}, this lfd-env reads version {FORMAT_VERSION}")
+        file_task = str(f.attrs.get("task_id", ""))
+        if task_id is not None and file_task != task_id:
+            raise DemoFileError(f"{path}: demonstrations of {file_task!r}, not of {task_id!r}")
+        names = sorted(k for k in f.keys() if k.startswith("demo_"))
+        if not names:
+            raise DemoFileError(f"{path}: no demonstrations (no demo_* groups)")
+        demos = [_load_demo(path, f[n]) for n in names]
+        attrs = {k: _attr(v) for k, v in f.attrs.items()}
+    return DemoLibrary(file_task, demos, attrs, path)
+
+
+def _load_demo(path: Path, g: Any) -> Demonstration:
+    seg_names = sorted(k for k in g.keys() if k.startswith("seg_"))
+    if not seg_names:
+        raise DemoFileError(f"{path}: group /{g.name.strip('/')} has no segments (seg_* groups)")
+    segments = []
+    for sn in seg_names:
+        sg = g[sn]
+        where = f"{path}: group {sg.name}"
+        if "name" not in sg.attrs:
+            raise DemoFileError(f"{where}: missing attribute 'name'")
+        data = {}
+        for name in ("look_points", "state", "actions", "joints", "tool_poses", "gripper"):
+            if name not in sg:
+                raise DemoFileError(f"{where}: missing dataset {name!r}")
+            try:
+                data[name] = sg[name][()]
+            except (OSError, ValueError) as e:
+                raise DemoFileError(f"{where}: dataset {name!r} unreadable (truncated?): {e}") from None
+        try:
+            segments.append(Segment(name=str(sg.attrs["name"]), **data))
+        except ValueError as e:
+            raise DemoFileError(f"{where}: {e}") from None
+    return Demonstration(segments, {k: _attr(v) for k, v in g.attrs.items()})
+
+
+def _attr(v: Any) -> Any:
+    if isinstance(v, bytes):
+        v = v.decode()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, str) and v[:1] in "[{":
+        try:
+            return json.loads(v)
+        except json.JSONDecodeError:
+            return v
+    return v

@@ -1,0 +1,93 @@
+"""Record what a segment-marking policy does, and replay recorded demonstrations.
+
+A policy marks its segments by setting ``segment_started`` (True on the step whose action is
+the first of a new segment) and ``done``; scripted demonstrators
+(:class:`policies.scripted.base.ScriptedDemonstrator`) do. Recording is generic: any policy
+with those attributes can be recorded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from lfd_env.demos.format import Demonstration, DemoLibrary, Segment
+
+
+@dataclass
+class ReplayResult:
+    """Outcome of replaying one demonstration."""
+
+    demo: int
+    success: bool
+    knot_type: str | None
+    steps: int
+    physics_error: str | None
+
+
+def record_episode(env: Any, policy: Any, seed: int, *, segment_names: tuple[str, ...] = (),
+                   max_steps: int | None = None, on_step: Callable[[Any], None] | None = None,
+                   ) -> tuple[Demonstration, dict[str, Any]]:
+    """Run ``policy`` in ``env`` from ``reset(seed=seed)`` and record its segments.
+
+    Args:
+        env: an lfd-env environment (unwrapped) with ``obs_mode="state"``.
+        policy: marks segments (``segment_started``, ``done``), has ``reset`` and ``act``.
+        seed: reset seed.
+        segment_names: names of the segments, in order (default ``seg_k``).
+        max_steps: give up after this many steps (default: the env's time limit, or 1000).
+        on_step: called after every step with the env (e.g. to grab video frames).
+
+    Returns:
+        The demonstration and the last step's info.
+    """
+    env = env.unwrapped if hasattr(env, "unwrapped") else env
+    obs, info = env.reset(seed=seed)
+    policy.reset(seed)
+    limit = max_steps or getattr(getattr(env, "spec", None), "max_episode_steps", None) or 1000
+    segments: list[dict[str, Any]] = []
+    for _ in range(limit):
+        action = np.asarray(policy.act(obs), dtype=np.float32)
+        if policy.done:
+            break
+        if policy.segment_started or not segments:
+            k = len(segments)
+            segments.append({"name": segment_names[k] if k < len(segment_names) else f"seg_{k}",
+                             "look_points": obs["points"].copy(), "state": env.get_state(),
+                             "actions": [], "joints": [], "tool_poses": [], "gripper": []})
+        seg = segments[-1]
+        q = env.controller.unnormalise(np.clip(action.astype(np.float64), -1, 1))
+        seg["actions"].append(action)
+        seg["joints"].append(q)
+        seg["tool_poses"].append(env.physics.tool_poses_at(q))
+        seg["gripper"].append(q[[7, 15]])
+        obs, _, terminated, truncated, info = env.step(action)
+        if on_step is not None:
+            on_step(env)
+        if truncated:
+            break
+    demo = Demonstration([Segment(**{k: np.array(v) if isinstance(v, list) else v for k, v in s.items()})
+                          for s in segments],
+                         {"seed": int(seed), "success": bool(info.get("is_success", False)),
+                          "final_knot_type": str(info.get("knot_type", ""))})
+    return demo, info
+
+
+def replay(env: Any, library: DemoLibrary, demo: int,
+           on_step: Callable[[Any], None] | None = None) -> ReplayResult:
+    """Re-execute demonstration ``demo`` from its saved start state with its recorded actions."""
+    env = env.unwrapped if hasattr(env, "unwrapped") else env
+    d = library.demos[demo]
+    obs, info = env.reset(seed=int(d.attrs.get("seed", 0)), options={"state": d.segments[0].state})
+    steps = 0
+    for seg in d.segments:
+        for a in seg.actions:
+            obs, _, _, truncated, info = env.step(a)
+            steps += 1
+            if on_step is not None:
+                on_step(env)
+            if truncated:
+                return ReplayResult(demo, False, info.get("knot_type"), steps, info.get("physics_error"))
+    return ReplayResult(demo, bool(info.get("is_success")), info.get("knot_type"), steps, info.get("physics_error"))

@@ -1,0 +1,150 @@
+"""``lfd-demos``: record demonstrations with scripted demonstrators, replay them, show them.
+
+    lfd-demos record --task OverhandKnot-v0 --seeds 0 --out assets/demos/overhand.h5
+    lfd-demos replay assets/demos/overhand.h5
+    lfd-demos show assets/demos/overhand.h5 --video overhand.mp4
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata as md
+import platform
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import lfd_env
+from lfd_env.demos import load_demos, save_demos
+from lfd_env.demos.recorder import record_episode, replay
+
+#: The scripted demonstrator of each task.
+DEMONSTRATORS = {
+    "OverhandKnot-v0": "policies.scripted.overhand:OverhandDemonstrator",
+}
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-3,7"`` -> ``[0, 1, 2, 3, 7]``."""
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if "-" in part:
+            a, b = part.split("-")
+            out.extend(range(int(a), int(b) + 1))
+        elif part:
+            out.append(int(part))
+    if not out:
+        raise ValueError(f"no seeds in {text!r}")
+    return out
+
+
+def _versions() -> dict[str, str]:
+    v = {"python": platform.python_version()}
+    for p in ("lfd-env", "mujoco", "gymnasium", "numpy", "cvxpy", "clarabel"):
+        try:
+            v[p] = md.version(p)
+        except md.PackageNotFoundError:
+            pass
+    return v
+
+
+def _record(args: argparse.Namespace) -> int:
+    import policies
+
+    spec = args.demonstrator or DEMONSTRATORS.get(args.task)
+    if spec is None:
+        print(f"no scripted demonstrator for {args.task}; known: {sorted(DEMONSTRATORS)}", file=sys.stderr)
+        return 2
+    env = gym.make(args.task, obs_mode="state", disable_env_checker=True).unwrapped
+    policy = policies.make(spec, env)
+    demos, ok = [], 0
+    seeds = parse_seeds(args.seeds)
+    for seed in seeds:
+        demo, info = record_episode(env, policy, seed, segment_names=getattr(policy, "SEGMENTS", ()))
+        ok += demo.attrs["success"]
+        print(f"seed {seed}: {'success' if demo.attrs['success'] else 'FAILURE'} "
+              f"(knot {demo.attrs['final_knot_type']}, {len(demo.segments)} segments, "
+              f"{sum(s.steps for s in demo.segments)} steps)", flush=True)
+        demo.attrs["demonstrator"] = spec
+        if demo.attrs["success"] or args.keep_failures:
+            demos.append(demo)
+    print(f"{ok}/{len(seeds)} demonstrations succeeded")
+    if not demos:
+        print("nothing to write", file=sys.stderr)
+        return 1
+    save_demos(args.out, args.task, demos, {"command": " ".join(["lfd-demos", *sys.argv[1:]]),
+                                           "versions": _versions(), "seeds": seeds})
+    print(f"wrote {len(demos)} demonstrations to {args.out}")
+    return 0
+
+
+def _replay(args: argparse.Namespace) -> int:
+    lib = load_demos(args.file)
+    env = gym.make(lib.task_id, obs_mode="state", disable_env_checker=True).unwrapped
+    ids = [args.demo] if args.demo is not None else range(len(lib.demos))
+    n_ok = 0
+    for i in ids:
+        r = replay(env, lib, i)
+        n_ok += r.success
+        print(f"demo {i} (seed {lib.demos[i].attrs.get('seed')}): {'success' if r.success else 'FAILURE'}, "
+              f"knot {r.knot_type}, {r.steps} steps" + (f", physics error {r.physics_error}" if r.physics_error else ""))
+    print(f"{n_ok}/{len(list(ids))} replays succeeded")
+    return 0 if n_ok == len(list(ids)) else 1
+
+
+def _show(args: argparse.Namespace) -> int:
+    from lfd_env.video import write_video
+
+    lib = load_demos(args.file)
+    print(f"{args.file}: task {lib.task_id}, {len(lib.demos)} demonstrations")
+    for k in ("command", "created", "versions"):
+        if k in lib.attrs:
+            print(f"  {k}: {lib.attrs[k]}")
+    for i, d in enumerate(lib.demos):
+        segs = ", ".join(f"{s.name} ({s.steps} steps)" for s in d.segments)
+        print(f"  demo {i}: seed {d.attrs.get('seed')}, success {d.attrs.get('success')}: {segs}")
+    if args.video:
+        env = gym.make(lib.task_id, obs_mode="state", disable_env_checker=True).unwrapped
+        frames: list[np.ndarray] = []
+        r = replay(env, lib, args.demo or 0, on_step=lambda e: frames.append(
+            np.concatenate([e.render_frame("overview", (480, 360)), e.render_frame("head_camera", (480, 360))], 1)))
+        write_video(args.video, frames, fps=10)
+        print(f"wrote {args.video} ({len(frames)} frames, replay {'succeeded' if r.success else 'FAILED'})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``lfd-demos`` argument parser."""
+    p = argparse.ArgumentParser(prog="lfd-demos", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("record", help="run a scripted demonstrator and write the demonstrations")
+    r.add_argument("--task", required=True, choices=lfd_env.registered_tasks())
+    r.add_argument("--seeds", default="0", help="e.g. 0 or 0-19 or 0,3,5")
+    r.add_argument("--out", required=True, type=Path)
+    r.add_argument("--demonstrator", help="policy spec package.module:Class (default: the task's)")
+    r.add_argument("--keep-failures", action="store_true", help="also write demonstrations that failed")
+    r.set_defaults(func=_record)
+    rp = sub.add_parser("replay", help="re-execute demonstrations from their start states")
+    rp.add_argument("file", type=Path)
+    rp.add_argument("--demo", type=int)
+    rp.set_defaults(func=_replay)
+    s = sub.add_parser("show", help="summarise a file and render a demonstration")
+    s.add_argument("file", type=Path)
+    s.add_argument("--demo", type=int)
+    s.add_argument("--video", type=Path, help="write a video (.mp4 or .gif) of the demonstration")
+    s.set_defaults(func=_show)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``lfd-demos``."""
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
