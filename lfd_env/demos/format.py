@@ -5,6 +5,8 @@ Layout (``h5py`` groups and datasets)::
     /                       attrs: format="lfd-env demonstrations", format_version=1, task_id,
                                    created, command, versions (JSON)
     /demo_000               attrs: seed, demonstrator, success, final_knot_type (if any)
+        final_points  (N, 3)  float32  the cloud after the last segment (the "done" look)
+        final_state   (S,)    float64  the environment state then
     /demo_000/seg_00        attrs: name, index
         look_points   (N, 3)  float32  the head camera's cloud at the segment's start (base frame, m)
         state         (S,)    float64  the environment state then (LfdEnv.get_state)
@@ -71,6 +73,8 @@ class Demonstration:
 
     segments: list[Segment]
     attrs: dict[str, Any] = field(default_factory=dict)
+    final_points: np.ndarray | None = None
+    final_state: np.ndarray | None = None
 
 
 @dataclass
@@ -130,6 +134,10 @@ def save_demos(path: str | Path, task_id: str, demos: list[Demonstration],
             g = f.create_group(f"demo_{i:03d}")
             for k, v in demo.attrs.items():
                 g.attrs[k] = v if isinstance(v, (str, int, float, bool, np.number)) else json.dumps(v)
+            if demo.final_points is not None:
+                g.create_dataset("final_points", data=np.asarray(demo.final_points, np.float32))
+            if demo.final_state is not None:
+                g.create_dataset("final_state", data=np.asarray(demo.final_state, np.float64))
             for k, seg in enumerate(demo.segments):
                 sg = g.create_group(f"seg_{k:02d}")
                 sg.attrs["name"] = seg.name
@@ -201,7 +209,15 @@ def _load_demo(path: Path, g: Any) -> Demonstration:
             segments.append(Segment(name=str(sg.attrs["name"]), **data))
         except ValueError as e:
             raise DemoFileError(f"{where}: {e}") from None
-    return Demonstration(segments, {k: _attr(v) for k, v in g.attrs.items()})
+    final = {}
+    for name, cols in (("final_points", 3), ("final_state", None)):
+        if name in g:
+            a = g[name][()]
+            ok = a.ndim == (2 if cols else 1) and (cols is None or a.shape[1] == cols) and np.all(np.isfinite(a))
+            if not ok:
+                raise DemoFileError(f"{path}: group {g.name}: {name} has shape {a.shape} or non-finite values")
+            final[name] = a
+    return Demonstration(segments, {k: _attr(v) for k, v in g.attrs.items()}, **final)
 
 
 def _attr(v: Any) -> Any:

@@ -71,7 +71,8 @@ def record_episode(env: Any, policy: Any, seed: int, *, segment_names: tuple[str
     demo = Demonstration([Segment(**{k: np.array(v) if isinstance(v, list) else v for k, v in s.items()})
                           for s in segments],
                          {"seed": int(seed), "success": bool(info.get("is_success", False)),
-                          "final_knot_type": str(info.get("knot_type", ""))})
+                          "final_knot_type": str(info.get("knot_type", ""))},
+                         final_points=obs["points"].copy(), final_state=env.get_state())
     return demo, info
 
 

@@ -1,0 +1,5 @@
+"""The paper's agent: trajectory transfer by non-rigid registration, with nearest-neighbour lookup."""
+
+from policies.lfd.agent import AgentSettings, SegmentDecision, TrajectoryTransferAgent
+
+__all__ = ["AgentSettings", "SegmentDecision", "TrajectoryTransferAgent"]

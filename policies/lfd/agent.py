@@ -1,0 +1,255 @@
+"""The paper's agent (Schulman et al. 2013, sections 3-4) as a policy.
+
+At the start of each segment ("look") the agent takes the observed cloud, chooses a
+demonstration segment (the next one of one demonstration, or the nearest by registration cost
+with a "done" choice), registers the segment's cloud onto the observed one with TPS-RPM
+(forward and inverse warps), pushes both arms' demonstrated tool poses through the warp
+(positions by f, orientations by its Jacobian) and turns them into joint trajectories with the
+trajectory optimiser, initialised from the demonstration's joints. It then replays the result at
+the demonstration's timing with the demonstration's gripper commands.
+
+It uses the point cloud, its own joint readings and the robot's kinematic model only; never the
+privileged object state.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lfd_env import robot
+from lfd_env.demos import DemoLibrary, Segment, load_demos
+from policies.registration import RegistrationLibrary, tps_rpm_bij, voxel_downsample
+from policies.trajopt import plan
+from policies.trajopt.kinematics import default_qpos
+from policies.transfer import warp_poses
+
+MODES = ("sequential", "nearest")
+_FINGER_BODIES = tuple(f"{p}_gripper_{s}_finger_link" for p in ("l", "r") for s in ("l", "r"))
+
+
+@dataclass
+class AgentSettings:
+    """Parameters of :class:`TrajectoryTransferAgent`.
+
+    Attributes:
+        mode: ``"sequential"`` applies one demonstration's segments in order (the paper's
+            Table 1 protocol); ``"nearest"`` picks the library segment of lowest registration
+            cost, or stops when the nearest is a demonstration's end ("done").
+        demo: the demonstration used in sequential mode.
+        voxel: voxel size (m) for downsampling clouds before registration (paper: 2.5 cm).
+        registration: TPS-RPM settings preset for the transfer ("transfer": 50 iterations).
+        trajopt_steps: at most this many time steps of a segment enter the trajectory
+            optimisation (the rest are interpolated in joint space).
+        d_safe: clearance (m) from the table and the other arm in the optimisation; the finger
+            links are exempt (they must touch the rope on the table).
+        max_segments: nearest mode stops after this many segments.
+    """
+
+    mode: str = "sequential"
+    demo: int = 0
+    voxel: float = 0.02
+    registration: str = "transfer"
+    trajopt_steps: int = 40
+    d_safe: float = 0.01
+    max_segments: int = 8
+
+
+@dataclass
+class SegmentDecision:
+    """What the agent decided at one look, for benchmarks."""
+
+    index: int
+    demo: int
+    segment: int
+    segment_name: str
+    cost: float | None
+    n_points: int
+    registration_time: float
+    trajopt_time: float
+    trajopt_status: str
+    max_pos_error: float
+    max_rot_error: float
+    steps: int
+    done: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-friendly copy."""
+        return asdict(self)
+
+
+class TrajectoryTransferAgent:
+    """The paper's trajectory-transfer agent.
+
+    Args:
+        env: the environment (point-cloud observations, ``pd_joint_pos`` control).
+        library: a :class:`lfd_env.demos.DemoLibrary` or the path of a demonstration file;
+            it must hold demonstrations of the env's task.
+        **settings: fields of :class:`AgentSettings`.
+
+    Raises:
+        ValueError: a library of another task, an empty library, unknown mode or settings.
+    """
+
+    privileged = False
+
+    def __init__(self, env: Any, library: DemoLibrary | str | Path, **settings: Any) -> None:
+        self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+        unknown = sorted(set(settings) - set(AgentSettings.__dataclass_fields__))
+        if unknown:
+            raise ValueError(f"unknown agent settings {unknown}; known: {sorted(AgentSettings.__dataclass_fields__)}")
+        self.settings = AgentSettings(**settings)
+        if self.settings.mode not in MODES:
+            raise ValueError(f"unknown mode {self.settings.mode!r}; supported: {MODES}")
+        if self.env.control_mode != "pd_joint_pos":
+            raise ValueError("the agent sends joint targets: make the env with control_mode='pd_joint_pos'")
+        task = self.env.spec.id if getattr(self.env, "spec", None) is not None else None
+        lib = library if isinstance(library, DemoLibrary) else load_demos(library)
+        if not lib.demos:
+            raise ValueError("the demonstration library is empty")
+        if task is not None and lib.task_id != task:
+            raise ValueError(f"the library holds demonstrations of {lib.task_id!r}, but the env is {task!r}")
+        if not 0 <= self.settings.demo < len(lib.demos):
+            raise ValueError(f"demo {self.settings.demo} not in the library (it has {len(lib.demos)})")
+        self.library = lib
+        self._entries = self._library_entries()
+        self._lookup: RegistrationLibrary | None = None
+        self.reset()
+
+    # ---- policy API -------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode (the agent is deterministic; ``seed`` is accepted for the API)."""
+        self.log: list[SegmentDecision] = []
+        self.done = False
+        self._plan: np.ndarray | None = None
+        self._step = 0
+        self._next_segment = 0
+
+    def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """The next action; plans a new segment whenever the previous one is finished."""
+        c = self.env.controller
+        if not self.done and (self._plan is None or self._step >= len(self._plan)):
+            self._look(observation)
+        if self.done or self._plan is None:
+            return c.normalise(self._hold_target(observation)).astype(np.float32)
+        q = self._plan[self._step]
+        self._step += 1
+        return c.normalise(q).astype(np.float32)
+
+    # ---- one look ---------------------------------------------------------------------------
+    def _library_entries(self) -> list[tuple[int, int, Segment | None]]:
+        """(demo, segment, Segment) for every segment; nearest mode adds (demo, -1, None) "done"."""
+        out: list[tuple[int, int, Segment | None]] = [(i, k, s) for i, k, s in self.library.segments()]
+        if self.settings.mode == "nearest":
+            out += [(i, -1, None) for i, d in enumerate(self.library.demos) if d.final_points is not None]
+        return out
+
+    def _clouds(self) -> list[np.ndarray]:
+        out = []
+        for i, k, seg in self._entries:
+            pts = seg.look_points if seg is not None else self.library.demos[i].final_points
+            out.append(np.asarray(pts, dtype=float))
+        return out
+
+    def _choose(self, cloud: np.ndarray) -> tuple[int, int, float | None]:
+        s = self.settings
+        if s.mode == "sequential":
+            demo = self.library.demos[s.demo]
+            if self._next_segment >= len(demo.segments):
+                return s.demo, -1, None
+            k = self._next_segment
+            self._next_segment += 1
+            return s.demo, k, None
+        if self._lookup is None:
+            self._lookup = RegistrationLibrary(self._clouds(), "lookup", voxel=s.voxel)
+        costs = self._lookup.costs(cloud)
+        j = int(np.argmin(costs))
+        i, k, _ = self._entries[j]
+        return i, k, float(costs[j])
+
+    def _look(self, observation: dict[str, np.ndarray]) -> None:
+        s = self.settings
+        cloud = np.asarray(observation["points"], dtype=float)
+        y = voxel_downsample(cloud, s.voxel)
+        if len(self.log) >= (s.max_segments if s.mode == "nearest" else len(self.library.demos[s.demo].segments)):
+            self._finish()
+            return
+        demo, k, cost = self._choose(cloud)
+        if k < 0:
+            self._finish(demo, cost, len(y))
+            return
+        seg = self.library.demos[demo].segments[k]
+        t0 = time.perf_counter()
+        x = voxel_downsample(np.asarray(seg.look_points, dtype=float), s.voxel)
+        reg = tps_rpm_bij(x, y, s.registration)
+        poses = warp_poses(reg.f, seg.tool_poses)
+        t1 = time.perf_counter()
+        joints, report = self._optimise(seg, poses, observation)
+        t2 = time.perf_counter()
+        self.log.append(SegmentDecision(
+            index=len(self.log), demo=demo, segment=k, segment_name=seg.name, cost=cost, n_points=len(y),
+            registration_time=t1 - t0, trajopt_time=t2 - t1, trajopt_status=report.status,
+            max_pos_error=float(np.max(report.pos_err)), max_rot_error=float(np.max(report.rot_err)),
+            steps=len(joints)))
+        self._plan = joints
+        self._step = 0
+
+    def _finish(self, demo: int = -1, cost: float | None = None, n_points: int = 0) -> None:
+        self.done = True
+        self._plan = None
+        self.log.append(SegmentDecision(len(self.log), demo, -1, "done", cost, n_points, 0.0, 0.0, "done",
+                                        0.0, 0.0, 0, done=True))
+
+    def _optimise(self, seg: Segment, poses: np.ndarray, observation: dict[str, np.ndarray]):
+        """Joint targets (T, 16) following the warped poses, and the trajopt report."""
+        s = self.settings
+        T = seg.steps
+        knots = _knot_steps(seg.gripper, T, s.trajopt_steps)
+        init = np.concatenate([seg.joints[knots][:, 0:7], seg.joints[knots][:, 8:15]], axis=1)
+        res = plan(self.env.model, {"left": poses[knots, 0], "right": poses[knots, 1]}, init,
+                   arms=robot.ARMS, qpos=self._robot_qpos(observation), d_safe=s.d_safe,
+                   exclude_bodies=_FINGER_BODIES)
+        q = np.empty((T, 14))
+        for j in range(14):
+            q[:, j] = np.interp(np.arange(T), knots, res.q[:, j])
+        joints = np.empty((T, 16))
+        joints[:, 0:7], joints[:, 8:15] = q[:, :7], q[:, 7:]
+        joints[:, 7], joints[:, 15] = seg.gripper[:, 0], seg.gripper[:, 1]
+        return joints, res.report
+
+    def _robot_qpos(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """A full configuration from the robot's own readings (no object state)."""
+        m = self.env.model
+        q = default_qpos(m)
+        pose = self.env.spec_scene.robot
+        fixed = {"torso_lift_joint": pose.torso, "head_pan_joint": pose.head_pan, "head_tilt_joint": pose.head_tilt}
+        r = np.asarray(observation["robot"], dtype=float)
+        for k, arm in enumerate(robot.ARMS):
+            fixed.update(zip(robot.arm_joint_names(arm), r[8 * k:8 * k + 7]))
+            for n in robot.finger_joint_names(arm):
+                fixed[n] = 0.5 * r[8 * k + 7]
+        for name, v in fixed.items():
+            q[m.joint(name).qposadr[0]] = v
+        return q
+
+    def _hold_target(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        return np.asarray(self.env.controller.target, dtype=float).copy()
+
+    def decisions(self) -> list[dict[str, Any]]:
+        """The log of every look as JSON-friendly dicts."""
+        return [d.as_dict() for d in self.log]
+
+
+def _knot_steps(gripper: np.ndarray, T: int, n: int) -> np.ndarray:
+    """Time steps entering the optimisation: evenly spaced, plus every gripper change."""
+    base = np.round(np.linspace(0, T - 1, max(2, min(T, n)))).astype(int)
+    change = np.flatnonzero(np.any(np.diff(gripper, axis=0) != 0, axis=1))
+    ev = np.concatenate([change, change + 1])
+    return np.unique(np.clip(np.concatenate([base, ev]), 0, T - 1))
+
+
+__all__ = ["AgentSettings", "SegmentDecision", "TrajectoryTransferAgent", "MODES"]
