@@ -58,6 +58,25 @@ class SceneSpec:
     equality_xml: str = ""  # extra <equality> children (grasp and perturbation constraints)
 
 
+#: The "overview" camera: over the robot's right shoulder, looking at the table (world frame, m).
+OVERVIEW_EYE = (1.55, -1.25, 1.75)
+OVERVIEW_TARGET = (0.62, 0.05, 0.72)
+
+
+def _vec(v) -> str:
+    return " ".join(f"{x:.4f}" for x in v)
+
+
+def _look_at(eye, target) -> str:
+    """MJCF ``xyaxes`` of a camera at ``eye`` looking at ``target`` with the world z up."""
+    f = np.asarray(target, float) - np.asarray(eye, float)
+    f /= np.linalg.norm(f)
+    x = np.cross(f, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(x, f)
+    return _vec([*x, *y])
+
+
 def scene_xml(spec: SceneSpec) -> str:
     """The full MJCF text of the scene."""
     t = spec.table
@@ -89,7 +108,7 @@ def scene_xml(spec: SceneSpec) -> str:
       <geom name="table_leg" type="box" size="0.05 0.05 {(t.height - t.thickness) / 2}"
             pos="0.1 0 {-(t.height) / 2}" material="table" contype="1" conaffinity="2"/>
     </body>
-    <camera name="overview" pos="1.9 -1.3 1.75" xyaxes="0.6 0.8 0 -0.42 0.32 0.85" fovy="45"/>
+    <camera name="overview" pos="{_vec(OVERVIEW_EYE)}" xyaxes="{_look_at(OVERVIEW_EYE, OVERVIEW_TARGET)}" fovy="45"/>
     <camera name="top" pos="{c[0]} 0 2.0" xyaxes="0 -1 0 1 0 0" fovy="50"/>
     {spec.props_xml}
     {rope}

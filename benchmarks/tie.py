@@ -1,0 +1,125 @@
+"""``lfd-bench tie``: the paper's agent ties a knot from a perturbed demonstration start state.
+
+Prints each segment's decision and whether the knot was tied, and saves a video and three
+pictures (before, during, after) a person can check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import lfd_env
+from lfd_env.demos import load_demos
+from lfd_env.paths import asset_path
+from policies.lfd import TrajectoryTransferAgent
+
+#: The shipped demonstration file of each task.
+DEMO_FILES = {
+    "OverhandKnot-v0": "overhand.h5",
+}
+
+
+def shipped_demos(task: str) -> Path:
+    """Path of the demonstration file shipped for ``task``.
+
+    Raises:
+        ValueError: if no demonstration is shipped for the task.
+    """
+    if task not in DEMO_FILES:
+        raise ValueError(f"no demonstrations are shipped for {task}; known: {sorted(DEMO_FILES)}")
+    return asset_path("demos", DEMO_FILES[task])
+
+
+def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str = "sequential",
+                demo: int = 0, max_steps: int = 1000, frame_every: int = 0,
+                camera_views: tuple[str, ...] = ("overview", "head_camera")) -> dict[str, Any]:
+    """One episode of the agent from demo ``demo``'s start state perturbed by ``perturb`` m.
+
+    Returns:
+        A dict: success, knot_type, steps, decisions, physics_error, seconds, frames (if asked).
+    """
+    lib = load_demos(demos, task)
+    env = gym.make(task, disable_env_checker=True).unwrapped
+    t0 = time.perf_counter()
+    options: dict[str, Any] = {"state": lib.demos[demo].segments[0].state}
+    if perturb > 0:
+        options["perturb"] = {"distance": perturb, "points": 5}
+    obs, info = env.reset(seed=seed, options=options)
+    agent = TrajectoryTransferAgent(env, lib, mode=mode, demo=demo)
+    frames: list[np.ndarray] = []
+
+    def grab() -> None:
+        frames.append(np.concatenate([env.render_frame(v, (480, 360)) for v in camera_views], axis=1))
+
+    if frame_every:
+        grab()
+    steps = 0
+    for steps in range(1, max_steps + 1):
+        action = agent.act(obs)
+        if agent.done:
+            break
+        obs, _, _, truncated, info = env.step(action)
+        if frame_every and steps % frame_every == 0:
+            grab()
+        if truncated:
+            break
+    if frame_every:
+        grab()
+    out = {"task": task, "seed": seed, "perturb": perturb, "mode": mode, "success": bool(info["is_success"]),
+           "knot_type": info.get("knot_type"), "steps": steps, "physics_error": info.get("physics_error"),
+           "decisions": agent.decisions(), "seconds": time.perf_counter() - t0, "frames": frames}
+    env.close()
+    return out
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the agent once and report (the README's main job)."""
+    from lfd_env.video import write_video
+
+    demos = Path(args.demos) if args.demos else shipped_demos(args.task)
+    print(f"{args.task}: the paper's agent ({args.mode}) from demonstration {args.demo} of {demos.name}, "
+          f"rope perturbed by {args.perturb * 100:.0f} cm (seed {args.seed})", flush=True)
+    res = run_episode(args.task, demos, seed=args.seed, perturb=args.perturb, mode=args.mode,
+                      demo=args.demo, frame_every=1)
+    for d in res["decisions"]:
+        if d["done"]:
+            print("  done")
+            continue
+        print(f"  segment {d['index']}: demo {d['demo']} segment {d['segment']} ({d['segment_name']}), "
+              f"{d['n_points']} points, registration {d['registration_time']:.2f} s, trajopt "
+              f"{d['trajopt_time']:.2f} s ({d['trajopt_status']}, max error {d['max_pos_error'] * 1000:.1f} mm)")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    frames = res.pop("frames")
+    stem = f"{args.task.split('-')[0].lower()}_seed{args.seed}"
+    video = write_video(out / f"{stem}.mp4", frames, fps=10)
+    import imageio.v2 as imageio
+
+    for name, idx in (("before", 0), ("during", len(frames) // 2), ("after", -1)):
+        imageio.imwrite(out / f"{stem}_{name}.png", frames[idx])
+    (out / f"{stem}.json").write_text(json.dumps(res, indent=2) + "\n")
+    verdict = "TIED" if res["success"] else "NOT tied"
+    print(f"result: knot {verdict} (knot type {res['knot_type']}, {res['steps']} steps, "
+          f"{res['seconds']:.0f} s){'; physics error ' + res['physics_error'] if res['physics_error'] else ''}")
+    print(f"video: {video}\npictures: {out / (stem + '_before.png')}, _during.png, _after.png")
+    return 0 if res["success"] else 1
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``lfd-bench tie``."""
+    p = sub.add_parser("tie", help="the paper's agent ties a knot from a perturbed start (video + pictures)")
+    p.add_argument("--task", default="OverhandKnot-v0", choices=lfd_env.registered_tasks())
+    p.add_argument("--demos", help="demonstration file (default: the one shipped for the task)")
+    p.add_argument("--demo", type=int, default=0, help="which demonstration's start state and segments")
+    p.add_argument("--perturb", type=float, default=0.03, help="perturbation distance d_pert (m)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--mode", default="sequential", choices=("sequential", "nearest"))
+    p.add_argument("--out", default="out", help="folder for the video, pictures and JSON")
+    p.set_defaults(func=main)
