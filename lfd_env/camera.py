@@ -7,6 +7,7 @@ camera's optical axis, in metres.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import mujoco
@@ -14,6 +15,18 @@ import numpy as np
 
 #: Reference: PR2.md, Kinect range 0.01..5 m.
 KINECT_RANGE = (0.01, 5.0)  # m
+
+
+def make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """A MuJoCo renderer, with a clear error when no OpenGL backend could be loaded."""
+    try:
+        return mujoco.Renderer(model, height, width)
+    except mujoco.FatalError as e:
+        raise RuntimeError(
+            "MuJoCo could not create an OpenGL context for the head camera "
+            f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', 'unset')}). On a machine without a display set "
+            "MUJOCO_GL=egl (or osmesa) before mujoco is first imported, e.g. import lfd_env before "
+            f"mujoco, and install the GL libraries (bash scripts/setup.sh). Original error: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -47,7 +60,7 @@ class HeadCamera:
         self.cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, params.name)
         if self.cam_id < 0:
             raise ValueError(f"the model has no camera named {params.name!r}")
-        self._renderer = mujoco.Renderer(model, params.height, params.width)
+        self._renderer = make_renderer(model, params.height, params.width)
         fovy = np.deg2rad(model.cam_fovy[self.cam_id])
         self._f = 0.5 * params.height / np.tan(0.5 * fovy)  # focal length in pixels
         u = np.arange(params.width) + 0.5 - 0.5 * params.width

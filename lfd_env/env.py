@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lfd_env import control, perturb, robot
-from lfd_env.camera import KINECT_RANGE, CameraParams, HeadCamera, ObjectSelector, resample
+from lfd_env.camera import KINECT_RANGE, CameraParams, HeadCamera, ObjectSelector, make_renderer, resample
 from lfd_env.grasp import Grasper, grasp_equalities_xml
 from lfd_env.physics import Physics
 from lfd_env.scene import SceneSpec, build_model
@@ -188,7 +188,7 @@ class LfdEnv(gym.Env):
         if self._render_cam is None or (self._render_cam.width, self._render_cam.height) != (w, h):
             if self._render_cam is not None:
                 self._render_cam.close()
-            self._render_cam = mujoco.Renderer(self.model, h, w)
+            self._render_cam = make_renderer(self.model, h, w)
         self._render_cam.update_scene(self.data, camera=camera)
         return self._render_cam.render().copy()
 

@@ -124,6 +124,8 @@ class TrajectoryTransferAgent:
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (the agent is deterministic; ``seed`` is accepted for the API)."""
         self.log: list[SegmentDecision] = []
+        self.plans: list[np.ndarray] = []  # each segment's joint targets (T, 16)
+        self.warped: list[np.ndarray] = []  # each segment's warped tool poses (T, 2, 4, 4)
         self.done = False
         self._plan: np.ndarray | None = None
         self._step = 0
@@ -196,6 +198,8 @@ class TrajectoryTransferAgent:
             max_pos_error=float(np.max(report.pos_err)), max_rot_error=float(np.max(report.rot_err)),
             steps=len(joints)))
         self._plan = joints
+        self.plans.append(joints)
+        self.warped.append(poses)
         self._step = 0
 
     def _finish(self, demo: int = -1, cost: float | None = None, n_points: int = 0) -> None:
