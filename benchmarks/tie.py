@@ -61,11 +61,13 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     if frame_every:
         grab()
     steps = 0
+    misses = 0
     for steps in range(1, max_steps + 1):
         action = agent.act(obs)
         if agent.done:
             break
         obs, _, _, truncated, info = env.step(action)
+        misses += sum(e == "miss" for e in info.get("grasp_events", {}).values())
         if frame_every and steps % frame_every == 0:
             grab()
         if truncated:
@@ -74,6 +76,7 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
         grab()
     out = {"task": task, "seed": seed, "perturb": perturb, "mode": mode, "success": bool(info["is_success"]),
            "knot_type": info.get("knot_type"), "steps": steps, "physics_error": info.get("physics_error"),
+           "missed_grasps": misses,
            "decisions": agent.decisions(), "seconds": time.perf_counter() - t0, "frames": frames}
     env.close()
     return out

@@ -1,0 +1,217 @@
+"""``lfd-bench perturbation``: the paper's Table 1 (one demonstration per knot, perturbed starts).
+
+For each knot task and perturbation distance, ``--trials`` seeded trials: reset to the
+demonstration's start state with the ``perturb`` option (five evenly spaced points dragged by
+d_pert), run the agent in sequential mode, judge success by the task's topological check.
+Results do not depend on ``--workers``: each trial's seed is a function of the base seed, the
+task, the distance and the trial index only. Finished trials are kept in a JSON-lines file and
+not rerun (``--resume``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import multiprocessing as mp
+from pathlib import Path
+from typing import Any
+
+from benchmarks import meta
+
+#: The paper's Table 1 (real PR2, five trials per cell): task -> {d_pert: successes}.
+PAPER_TABLE = {
+    "OverhandKnot-v0": {0.03: 5, 0.10: 4},
+    "FigureEightKnot-v0": {0.03: 5, 0.10: 1},
+    "DoubleOverhandKnot-v0": {0.03: 3, 0.10: 3},
+    "SquareKnot-v0": {0.03: 5, 0.10: 3},
+    "CloveHitch-v0": {0.03: 1, 0.10: 0},
+}
+PAPER_TRIALS = 5
+SWEEP = (0.0, 0.01, 0.03, 0.05, 0.10, 0.15)
+FAILURE_CAUSES = ("physics_error", "trajopt_failure", "missed_grasp", "wrong_or_no_knot")
+_TRAJOPT_FAIL_POS = 0.02  # m: a segment whose optimised poses miss the warped ones by more failed
+
+
+def trial_seed(base: int, task: str, distance: float, trial: int) -> int:
+    """Seed of one trial (independent of the worker count and of the other trials)."""
+    h = hashlib.sha256(f"{base}|{task}|{distance:.4f}|{trial}".encode()).hexdigest()
+    return int(h[:8], 16)
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95 % by default)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def classify(result: dict[str, Any]) -> str | None:
+    """Failure cause of a trial result (None if it succeeded)."""
+    if result["success"]:
+        return None
+    if result.get("physics_error"):
+        return "physics_error"
+    for d in result.get("decisions", []):
+        if not d["done"] and (d["trajopt_status"] == "collision" or d["max_pos_error"] > _TRAJOPT_FAIL_POS):
+            return "trajopt_failure"
+    if result.get("missed_grasps", 0) > 0:
+        return "missed_grasp"
+    return "wrong_or_no_knot"
+
+
+def _run_trial(job: dict[str, Any]) -> dict[str, Any]:
+    from benchmarks.tie import run_episode, shipped_demos
+
+    try:
+        res = run_episode(job["task"], shipped_demos(job["task"]), seed=job["seed"], perturb=job["distance"])
+        res.pop("frames", None)
+        res["failure"] = classify(res)
+    except Exception as e:  # a crashed trial is a failure with its cause, not a lost row
+        res = {"task": job["task"], "seed": job["seed"], "perturb": job["distance"], "success": False,
+               "failure": "error", "error": f"{type(e).__name__}: {e}"}
+    res["trial"] = job["trial"]
+    return res
+
+
+def run(tasks: list[str], distances: list[float], trials: int, seed: int, workers: int, out: Path,
+        resume: bool) -> list[dict[str, Any]]:
+    """Run (or resume) the trials and write the tables; returns every trial's result."""
+    from tqdm import tqdm
+
+    out.mkdir(parents=True, exist_ok=True)
+    rows_path = out / "trials.jsonl"
+    done: dict[tuple, dict] = {}
+    if resume and rows_path.exists():
+        for line in rows_path.read_text().splitlines():
+            if line.strip():
+                r = json.loads(line)
+                done[(r["task"], round(r["perturb"], 4), r["trial"])] = r
+    elif rows_path.exists():
+        rows_path.unlink()
+    jobs = [{"task": t, "distance": d, "trial": i, "seed": trial_seed(seed, t, d, i)}
+            for t in tasks for d in distances for i in range(trials)
+            if (t, round(d, 4), i) not in done]
+    results = list(done.values())
+    with rows_path.open("a") as f, tqdm(total=len(jobs), desc="perturbation trials", unit="trial") as bar:
+        if workers > 1 and jobs:
+            with mp.get_context("spawn").Pool(workers) as pool:
+                for r in pool.imap_unordered(_run_trial, jobs):
+                    results.append(r)
+                    f.write(json.dumps(r) + "\n")
+                    f.flush()
+                    bar.update()
+        else:
+            for job in jobs:
+                r = _run_trial(job)
+                results.append(r)
+                f.write(json.dumps(r) + "\n")
+                f.flush()
+                bar.update()
+    write_tables(results, tasks, distances, trials, seed, out)
+    return results
+
+
+def summarise(results: list[dict[str, Any]], tasks: list[str], distances: list[float]) -> list[dict[str, Any]]:
+    """One row per (task, distance): successes, trials, Wilson interval, failures, paper."""
+    rows = []
+    for t in tasks:
+        for d in distances:
+            cell = [r for r in results if r["task"] == t and abs(r["perturb"] - d) < 1e-9]
+            k, n = sum(bool(r["success"]) for r in cell), len(cell)
+            lo, hi = wilson(k, n)
+            causes = {c: sum(r.get("failure") == c for r in cell) for c in (*FAILURE_CAUSES, "error")}
+            paper = PAPER_TABLE.get(t, {}).get(round(d, 2))
+            rows.append({"task": t, "d_pert": d, "successes": k, "trials": n, "rate": k / n if n else None,
+                         "wilson95": [lo, hi], "failures": {c: v for c, v in causes.items() if v},
+                         "paper": None if paper is None else f"{paper}/{PAPER_TRIALS}"})
+    return rows
+
+
+def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: list[float], trials: int,
+                 seed: int, out: Path) -> None:
+    """Write perturbation.json, perturbation.md and perturbation.png under ``out``."""
+    header = meta.header()
+    rows = summarise(results, tasks, distances)
+    meta.write_json(out / "perturbation.json", {"meta": header, "trials_per_cell": trials, "base_seed": seed,
+                                               "cells": rows, "trials": sorted(
+                                                   results, key=lambda r: (r["task"], r["perturb"], r["trial"]))})
+    lines = ["# Perturbation benchmark (the paper's Table 1)", "", meta.header_markdown(header), "",
+             f"Trials per cell: {trials} (the paper: {PAPER_TRIALS}); base seed {seed}; agent: "
+             "policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped demonstration.", "",
+             "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        rate = "" if r["rate"] is None else f"{100 * r['rate']:.0f} %"
+        ci = f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"
+        fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
+        lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {r['successes']}/{r['trials']} | {rate} | "
+                     f"{ci} | {r['paper'] or '-'} | {fails} |")
+    (out / "perturbation.md").write_text("\n".join(lines) + "\n")
+    _plot(rows, tasks, out / "perturbation.png")
+
+
+def _plot(rows: list[dict[str, Any]], tasks: list[str], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for t in tasks:
+        rs = [r for r in rows if r["task"] == t and r["trials"]]
+        if not rs:
+            continue
+        x = [100 * r["d_pert"] for r in rs]
+        y = [r["rate"] for r in rs]
+        err = [[r["rate"] - r["wilson95"][0] for r in rs], [r["wilson95"][1] - r["rate"] for r in rs]]
+        line = ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=f"{t} (sim)")
+        px = [100 * d for d in PAPER_TABLE.get(t, {})]
+        py = [v / PAPER_TRIALS for v in PAPER_TABLE.get(t, {}).values()]
+        if px:
+            ax.plot(px, py, "s", mfc="none", color=line[0].get_color(), label=f"{t} (paper)")
+    ax.set_xlabel("perturbation d_pert (cm)")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.05, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Entry point of ``lfd-bench perturbation``."""
+    import lfd_env
+
+    tasks = args.tasks.split(",") if args.tasks else [t for t in PAPER_TABLE if t in lfd_env.registered_tasks()]
+    unknown = [t for t in tasks if t not in lfd_env.registered_tasks()]
+    if unknown:
+        raise SystemExit(f"unknown or unregistered tasks {unknown}; registered: {lfd_env.registered_tasks()}")
+    distances = list(SWEEP) if args.sweep else [float(x) for x in args.distances.split(",")]
+    out = Path(args.out) if args.out else meta.results_dir() / ("perturbation_sweep" if args.sweep else "perturbation")
+    results = run(tasks, distances, args.trials, args.seed, args.workers, out, args.resume)
+    for r in summarise(results, tasks, distances):
+        print(f"{r['task']:24s} d_pert {100 * r['d_pert']:4.0f} cm: {r['successes']}/{r['trials']} "
+              f"(paper {r['paper'] or '-'}) failures {r['failures'] or '-'}")
+    print(f"tables: {out / 'perturbation.md'}, {out / 'perturbation.json'}, plot {out / 'perturbation.png'}")
+    return 0
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``lfd-bench perturbation``."""
+    p = sub.add_parser("perturbation", help="the paper's Table 1: success against perturbation distance")
+    p.add_argument("--tasks", help="comma-separated task ids (default: every registered knot task)")
+    p.add_argument("--distances", default="0.03,0.10", help="comma-separated d_pert values (m)")
+    p.add_argument("--sweep", action="store_true", help=f"d_pert over {SWEEP} m instead")
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=1, help="parallel processes (results identical for any number)")
+    p.add_argument("--resume", action="store_true", help="keep finished trials of a previous run in --out")
+    p.add_argument("--out", help="output folder (default benchmarks/results/perturbation)")
+    p.set_defaults(func=main)

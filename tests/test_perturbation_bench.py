@@ -1,0 +1,49 @@
+"""The perturbation benchmark's bookkeeping: seeds, intervals, failure causes, tables."""
+
+import json
+
+import pytest
+
+from benchmarks.perturbation import classify, summarise, trial_seed, wilson, write_tables
+
+
+def test_trial_seeds_are_stable_and_distinct():
+    a = [trial_seed(0, "OverhandKnot-v0", 0.03, i) for i in range(20)]
+    assert a == [trial_seed(0, "OverhandKnot-v0", 0.03, i) for i in range(20)]
+    assert len(set(a)) == 20
+    assert trial_seed(0, "OverhandKnot-v0", 0.10, 0) != a[0]
+    assert trial_seed(1, "OverhandKnot-v0", 0.03, 0) != a[0]
+
+
+def test_wilson_interval():
+    lo, hi = wilson(5, 5)
+    assert hi == 1.0 and lo == pytest.approx(0.566, abs=1e-3)
+    lo, hi = wilson(0, 20)
+    assert lo == 0.0 and hi == pytest.approx(0.161, abs=1e-3)
+    lo, hi = wilson(10, 20)
+    assert lo < 0.5 < hi and hi - 0.5 == pytest.approx(0.5 - lo)
+
+
+def _decision(status="ok", err=0.001):
+    return {"done": False, "trajopt_status": status, "max_pos_error": err}
+
+
+def test_failure_causes():
+    assert classify({"success": True}) is None
+    assert classify({"success": False, "physics_error": "bad_qacc", "decisions": []}) == "physics_error"
+    assert classify({"success": False, "decisions": [_decision("not_converged", 0.05)]}) == "trajopt_failure"
+    assert classify({"success": False, "decisions": [_decision()], "missed_grasps": 1}) == "missed_grasp"
+    assert classify({"success": False, "decisions": [_decision()], "missed_grasps": 0}) == "wrong_or_no_knot"
+
+
+def test_tables_show_failures_and_the_paper(tmp_path):
+    results = [{"task": "OverhandKnot-v0", "perturb": 0.03, "trial": i, "seed": i, "success": i < 3,
+                "failure": None if i < 3 else "missed_grasp"} for i in range(5)]
+    write_tables(results, ["OverhandKnot-v0"], [0.03], 5, 0, tmp_path)
+    md = (tmp_path / "perturbation.md").read_text()
+    assert "| OverhandKnot-v0 | 3 cm | 3/5 | 60 % |" in md and "5/5" in md and "missed_grasp 2" in md
+    data = json.loads((tmp_path / "perturbation.json").read_text())
+    assert data["cells"][0]["successes"] == 3 and len(data["trials"]) == 5
+    assert (tmp_path / "perturbation.png").stat().st_size > 0
+    (row,) = summarise(results, ["OverhandKnot-v0"], [0.03])
+    assert row["failures"] == {"missed_grasp": 2}
