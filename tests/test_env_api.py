@@ -220,3 +220,18 @@ def test_joint_target_is_tracked_to_a_centimetre():
             err = np.linalg.norm(d.site_xpos[site] - env.data.site_xpos[site])
             assert err < 0.01, (arm, err)
     env.close()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_random_actions_raise_no_physics_warning(task):
+    """As Menagerie does: noisy controls must not make the simulation unstable."""
+    env = make(task, obs_points=64)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(25):
+        obs, _, _, trunc, info = env.step(env.action_space.sample())
+        assert info["physics_error"] is None and not trunc
+        assert all(np.all(np.isfinite(v)) for v in obs.values())
+    for w in range(len(env.data.warning)):
+        assert env.data.warning[w].number == 0, f"MuJoCo warning {w} raised"
+    env.close()
