@@ -39,10 +39,22 @@ def machine() -> dict[str, Any]:
     return {"cpu": cpu, "cores": os.cpu_count(), "system": platform.platform()}
 
 
+def _program() -> str:
+    """How the running program was invoked (``python -m pkg.mod`` for ``__main__.py``)."""
+    p = Path(sys.argv[0]).resolve()
+    if p.name != "__main__.py":
+        return p.name
+    parts, d = [], p.parent
+    while (d / "__init__.py").exists():
+        parts.insert(0, d.name)
+        d = d.parent
+    return "python -m " + ".".join(parts)
+
+
 def header() -> dict[str, Any]:
     """Metadata block written at the top of every result file."""
     return {
-        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "command": " ".join([_program(), *sys.argv[1:]]),
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
         "machine": machine(),
