@@ -12,27 +12,6 @@ def arc_length_resample(curve: np.ndarray, n: int) -> np.ndarray:
     return np.stack([np.interp(t, s, curve[:, k]) for k in range(curve.shape[1])], axis=1)
 
 
-def bulge_layout(length: float, n: int, *, centre_x: float, bulge: float, yaw: float = 0.0,
-                 offset: tuple[float, float] = (0.0, 0.0), z: float = 0.0) -> np.ndarray:
-    """A rope across the table, bowed away from the robot: (n, 3) points, end to end.
-
-    The curve is ``x = centre_x + bulge * (sin(pi s) - 0.5)``, ``y`` from right (-) to left (+),
-    its width chosen so that its length is exactly ``length``; then rotated by ``yaw`` about the
-    vertical through its centre and shifted by ``offset``. The first point is the right end.
-    """
-    s = np.linspace(0.0, 1.0, 2001)
-    lo, hi = 0.1, length
-    for _ in range(60):  # bisect the width for the requested length
-        w = 0.5 * (lo + hi)
-        c = np.stack([bulge * (np.sin(np.pi * s) - 0.5), (s - 0.5) * w], axis=1)
-        L = np.linalg.norm(np.diff(c, axis=0), axis=1).sum()
-        lo, hi = (w, hi) if L < length else (lo, w)
-    c = arc_length_resample(c, n)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    xy = c @ np.array([[cy, sy], [-sy, cy]]) + np.array([centre_x, 0.0]) + np.asarray(offset)
-    return np.column_stack([xy, np.full(n, z)])
-
-
 def wave_layout(length: float, n: int, *, centre_x: float, amplitude: float, periods: float = 1.0,
                 phase: float = 0.0, yaw: float = 0.0, offset: tuple[float, float] = (0.0, 0.0),
                 z: float = 0.0) -> np.ndarray:
