@@ -32,6 +32,7 @@ from policies.scripted.rope_features import (
 TABLE_Z = 0.649  # m, table top in the base frame
 GRASP_HEIGHT = 0.016  # m, tool point above the table for a top-down grasp
 OPEN = 0.08  # m, gripper gap when open
+NARROW = 0.05  # m, gripper gap for a pick beside other rope (pads clear of rope 3 cm away)
 CLOSED = 0.0  # m, gripper gap command that grasps
 APPROACH = 0.08  # m, height above the grasp height from which a gripper descends
 
@@ -46,11 +47,11 @@ CARRY_HEIGHT = 0.07  # m, height of the carried point above the grasp height
 
 # segment 2 (cover); loop fractions run from the crossing's tail side (0) to its standing side (1)
 S_END = 0.02  # m, where a gripper holds the tail's end
-STANDING_PIN = 0.05  # m, the standing part is pinned this far beyond the crossing
+LOOP_PIN_AT = 0.25  # loop fraction where the left gripper pins the loop's tail-side strand
 COVER_AT = 0.7  # loop fraction of the standing-side strand that covers the end
-END_OUT = 0.045 # m, the end is laid this far outside that strand
+END_OUT = 0.06  # m, the end is laid this far outside that strand
 COVER_LIFT = 0.03  # m, the strand is lifted this high ...
-COVER_OUT = 0.10  # m, ... and laid this far out from where it was
+COVER_OUT = 0.11  # m, ... and laid this far out from where it was
 
 # segment 3 (pull_through)
 EXIT_AT = 0.3  # loop fraction of the tail-side strand the end is carried over
@@ -72,10 +73,11 @@ def grip_pose(p: np.ndarray, across: np.ndarray, height: float = 0.0) -> np.ndar
 
 
 def pick(arm: str, p: np.ndarray, across: np.ndarray, reach: float = 1.2,
-         above: float = APPROACH) -> list[Keyframe]:
-    """Keyframes that move ``arm`` to ``above`` over ``p``, descend with the gripper open and close it."""
+         above: float = APPROACH, gap: float = OPEN) -> list[Keyframe]:
+    """Keyframes that move ``arm`` to ``above`` over ``p``, descend with the gripper ``gap`` open
+    and close it."""
     return [
-        Keyframe({arm: grip_pose(p, across, above)}, {arm: OPEN}, reach),
+        Keyframe({arm: grip_pose(p, across, above)}, {arm: gap}, reach),
         Keyframe({arm: grip_pose(p, across)}, {}, 0.8, d_safe=0.0),
         Keyframe({}, {arm: CLOSED}, 0.4, d_safe=0.0),
     ]
@@ -144,7 +146,7 @@ class OverhandDemonstrator(ScriptedDemonstrator):
         target = q + END_OUT * out_q
         cover = q + COVER_OUT * out_q
         end, _, n_e = frame_at(rope, S_END)
-        pin, _, n_pin = frame_at(rope, loop.c.s_hi + STANDING_PIN)
+        pin, _, n_pin = frame_at(rope, loop.s_at(LOOP_PIN_AT))
         kfs = [
             Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(end, n_e, APPROACH)},
                      {"left": OPEN, "right": OPEN}, 2.0),
@@ -153,9 +155,9 @@ class OverhandDemonstrator(ScriptedDemonstrator):
             Keyframe({"right": grip_pose(end, n_e, CARRY_HEIGHT)}, {}, 0.8),
             Keyframe({"right": grip_pose(target, n_q, CARRY_HEIGHT)}, {}, 1.5),
             *place("right", target, n_q, lift=0.04),
-            *pick("right", q, n_q, reach=0.6, above=0.04),
+            *pick("right", q, n_q, reach=0.6, above=0.04, gap=NARROW),
             Keyframe({"right": grip_pose(q, n_q, COVER_LIFT)}, {}, 0.6),
-            Keyframe({"right": grip_pose(cover, n_q, COVER_LIFT)}, {}, 1.2),
+            Keyframe({"right": grip_pose(cover, n_q, COVER_LIFT)}, {}, 1.5),
             *place("right", cover, n_q),
             Keyframe({}, {"left": OPEN}, 0.4),
             Keyframe(dict(READY), {}, 1.5),
