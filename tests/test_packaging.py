@@ -25,3 +25,13 @@ def test_assets_ship_with_the_package():
     # Installed (non-editable) the assets live inside the lfd_env package; in a checkout, in assets/.
     assert "lfd_env" in str(path) or path.parent.parent.name == "assets"
     assert lfd_env.__version__
+
+
+def test_ci_tests_the_installed_wheel():
+    """In CI the tests import the non-editable install from .venv, not the checkout."""
+    import os
+
+    if not os.environ.get("CI"):
+        return
+    assert "site-packages" in lfd_env.__file__, lfd_env.__file__
+    assert "site-packages" in str(asset_path("pr2", "pr2.xml"))
