@@ -20,6 +20,8 @@ from policies.trajopt import solve_ik
 
 _DLS_DAMPING = 1e-3
 _DLS_ITERS = 8
+_IK_TOL = 0.01  # m, worst keyframe position error accepted
+_IK_RETRY_RESTARTS = 12  # random restarts of a keyframe IK that missed at first
 
 
 @dataclass
@@ -142,8 +144,13 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
                 full[kin.qadr[a]] = q_cur[a]
             res = solve_ik(model, pose, arm, init_q=q_cur[arm], qpos=full, d_safe=kf.d_safe, restarts=3)
             err = float(np.max(res.report.pos_err))
+            if err > _IK_TOL:  # a harder pose: more random restarts
+                res2 = solve_ik(model, pose, arm, init_q=q_cur[arm], qpos=full, d_safe=kf.d_safe,
+                                restarts=_IK_RETRY_RESTARTS, seed=1)
+                if float(np.max(res2.report.pos_err)) < err:
+                    res, err = res2, float(np.max(res2.report.pos_err))
             worst = max(worst, err)
-            if err > 0.01:
+            if err > _IK_TOL:
                 raise ValueError(f"keyframe pose of the {arm} arm unreachable (IK error {err:.3f} m, "
                                  f"status {res.report.status}) at {pose[:3, 3].round(3)}")
             q_goal[arm] = _unwrap_near(res.q, q_cur[arm], kin, arm)

@@ -47,11 +47,11 @@ CARRY_HEIGHT = 0.07  # m, height of the carried point above the grasp height
 
 # segment 2 (cover); loop fractions run from the crossing's tail side (0) to its standing side (1)
 S_END = 0.02  # m, where a gripper holds the tail's end
-LOOP_PIN_AT = 0.25  # loop fraction where the left gripper pins the loop's tail-side strand
-COVER_AT = 0.7  # loop fraction of the standing-side strand that covers the end
-END_OUT = 0.06  # m, the end is laid this far outside that strand
+TAIL_PIN = 0.03  # m, the left gripper pins the tail this far before the crossing
+COVER_AT = 0.75 # loop fraction of the standing-side strand that covers the end
+END_OUT = 0.05  # m, the end is laid this far outside that strand
 COVER_LIFT = 0.03  # m, the strand is lifted this high ...
-COVER_OUT = 0.11  # m, ... and laid this far out from where it was
+COVER_OUT = 0.15  # m, ... and laid this far out from where it was
 
 # segment 3 (pull_through)
 EXIT_AT = 0.3  # loop fraction of the tail-side strand the end is carried over
@@ -146,7 +146,7 @@ class OverhandDemonstrator(ScriptedDemonstrator):
         target = q + END_OUT * out_q
         cover = q + COVER_OUT * out_q
         end, _, n_e = frame_at(rope, S_END)
-        pin, _, n_pin = frame_at(rope, loop.s_at(LOOP_PIN_AT))
+        pin, _, n_pin = frame_at(rope, loop.c.s_lo - TAIL_PIN)
         kfs = [
             Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(end, n_e, APPROACH)},
                      {"left": OPEN, "right": OPEN}, 2.0),
