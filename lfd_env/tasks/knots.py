@@ -55,7 +55,8 @@ class KnotEnv(LfdEnv):
 
     ## Success
     ``knot_type(rope, lift=(0, 0, 1)) == TARGET_KNOT`` (:mod:`lfd_env.topology`): the rope is
-    closed by lifting both ends straight up, as a person would check a knot on a table.
+    closed by lifting both ends straight up, as a person would check a knot on a table, and
+    neither gripper holds the rope (a strand held up in the air can read as a knot for a moment).
     ``info["knot_type"]`` reports the current type on every step.
 
     ## Episode End
@@ -86,7 +87,8 @@ class KnotEnv(LfdEnv):
 
     def _evaluate(self) -> dict[str, Any]:
         kt = knot_type(self.physics.rope_vertices(), lift=UP)
-        return {"success": kt == self.TARGET_KNOT, "knot_type": kt}
+        released = self.grasper is None or all(v is None for v in self.grasper.held.values())
+        return {"success": kt == self.TARGET_KNOT and released, "knot_type": kt}
 
 
 class OverhandKnotEnv(KnotEnv):

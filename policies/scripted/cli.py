@@ -109,9 +109,16 @@ def _show(args: argparse.Namespace) -> int:
     if args.video:
         env = gym.make(lib.task_id, obs_mode="state", disable_env_checker=True).unwrapped
         frames: list[np.ndarray] = []
-        r = replay(env, lib, args.demo or 0, on_step=lambda e: frames.append(
-            np.concatenate([e.render_frame("overview", (480, 360)), e.render_frame("head_camera", (480, 360))], 1)))
-        write_video(args.video, frames, fps=10)
+        size = (args.width, args.width * 3 // 4)
+        count = [0]
+
+        def grab(e) -> None:
+            if count[0] % args.every == 0:
+                frames.append(np.concatenate([e.render_frame("overview", size), e.render_frame("head_camera", size)], 1))
+            count[0] += 1
+
+        r = replay(env, lib, args.demo or 0, on_step=grab)
+        write_video(args.video, frames, fps=10 / args.every)
         print(f"wrote {args.video} ({len(frames)} frames, replay {'succeeded' if r.success else 'FAILED'})")
     return 0
 
@@ -136,6 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", type=Path)
     s.add_argument("--demo", type=int)
     s.add_argument("--video", type=Path, help="write a video (.mp4 or .gif) of the demonstration")
+    s.add_argument("--every", type=int, default=1, help="keep every k-th frame (smaller files)")
+    s.add_argument("--width", type=int, default=480, help="width of each of the two views (px)")
     s.set_defaults(func=_show)
     return p
 
