@@ -126,6 +126,7 @@ class TrajectoryTransferAgent:
         self.log: list[SegmentDecision] = []
         self.plans: list[np.ndarray] = []  # each segment's joint targets (T, 16)
         self.warped: list[np.ndarray] = []  # each segment's warped tool poses (T, 2, 4, 4)
+        self.reports: list[Any] = []  # each segment's trajopt report
         self.done = False
         self._plan: np.ndarray | None = None
         self._step = 0
@@ -200,6 +201,7 @@ class TrajectoryTransferAgent:
         self._plan = joints
         self.plans.append(joints)
         self.warped.append(poses)
+        self.reports.append(report)
         self._step = 0
 
     def _finish(self, demo: int = -1, cost: float | None = None, n_points: int = 0) -> None:
