@@ -52,12 +52,12 @@
     <body name="base_link" pos="0 0 0.051" childclass="pr2">
       <inertial pos="0 0 0.1" mass="116" diaginertia="5.6 5.6 8"/>
       <geom name="base_col" class="collision" type="box" size="0.334 0.334 0.14" pos="0 0 0.09"/>
-      <geom name="torso_column_col" class="collision" type="box" size="0.12 0.15 0.45" pos="-0.17 0 0.62"/>
+      <geom name="torso_column_col" class="collision" type="box" size="0.12 0.1 0.45" pos="-0.17 0 0.62"/>
       <!-- Reference: torso_lift_link at base_link + (-0.05, 0, 0.739675), prismatic z 0..0.33 m. -->
       <body name="torso_lift_link" pos="-0.05 0 0.739675" gravcomp="1">
         <inertial pos="-0.1 0 -0.1" mass="36.4" diaginertia="2.8 2.8 0.4"/>
         <joint name="torso_lift_joint" type="slide" axis="0 0 1" range="0 0.33" damping="1000" armature="1"/>
-        <geom name="torso_lift_col" class="collision" type="box" size="0.1 0.2 0.12" pos="-0.1 0 -0.05"/>
+        <geom name="torso_lift_col" class="collision" type="box" size="0.1 0.1 0.12" pos="-0.1 0 -0.05"/>
         <!-- Reference: head_pan at torso_lift_link + (-0.01707, 0, 0.38145), z, +-3.007 rad. -->
         <body name="head_pan_link" pos="-0.01707 0 0.38145" gravcomp="1">
           <inertial pos="0 0 0" mass="6.3" diaginertia="0.03 0.03 0.03"/>
@@ -84,7 +84,7 @@
       <body name="r_shoulder_pan_link" pos="0 -0.188 0" gravcomp="1">
         <inertial pos="-0.001 0 -0.1" mass="25.8" diaginertia="0.87 0.87 0.2"/>  <!-- Reference: mass 25.8 kg -->
         <joint name="r_shoulder_pan_joint" class="pan" range="-2.2854 0.7146"/>  <!-- Reference: limits PR2.md -->
-        <geom name="r_shoulder_pan_col" class="collision" type="cylinder" size="0.09 0.17" pos="0 0 -0.12"/>
+        <geom name="r_shoulder_pan_col" class="collision" type="cylinder" size="0.08 0.14" pos="0.02 0 -0.1"/>
         <body name="r_shoulder_lift_link" pos="0.1 0 0" gravcomp="1">
           <inertial pos="0.02 0 -0.03" mass="2.75" diaginertia="0.021 0.021 0.01"/>  <!-- Reference: 2.75 kg -->
           <joint name="r_shoulder_lift_joint" class="lift" range="-0.5236 1.3963"/>
@@ -146,7 +146,7 @@
       <body name="l_shoulder_pan_link" pos="0 0.188 0" gravcomp="1">
         <inertial pos="-0.001 0 -0.1" mass="25.8" diaginertia="0.87 0.87 0.2"/>  <!-- Reference: mass 25.8 kg -->
         <joint name="l_shoulder_pan_joint" class="pan" range="-0.7146 2.2854"/>  <!-- Reference: limits PR2.md -->
-        <geom name="l_shoulder_pan_col" class="collision" type="cylinder" size="0.09 0.17" pos="0 0 -0.12"/>
+        <geom name="l_shoulder_pan_col" class="collision" type="cylinder" size="0.08 0.14" pos="0.02 0 -0.1"/>
         <body name="l_shoulder_lift_link" pos="0.1 0 0" gravcomp="1">
           <inertial pos="0.02 0 -0.03" mass="2.75" diaginertia="0.021 0.021 0.01"/>  <!-- Reference: 2.75 kg -->
           <joint name="l_shoulder_lift_joint" class="lift" range="-0.5236 1.3963"/>
