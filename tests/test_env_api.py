@@ -235,3 +235,13 @@ def test_random_actions_raise_no_physics_warning(task):
     for w in range(len(env.data.warning)):
         assert env.data.warning[w].number == 0, f"MuJoCo warning {w} raised"
     env.close()
+
+
+def test_rgb_array_render():
+    env = make("OverhandKnot-v0", obs_points=64, render_mode="rgb_array", render_size=(320, 240))
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8 and img.std() > 5  # a picture, not blank
+    with pytest.raises(ValueError, match="render_mode"):
+        make("OverhandKnot-v0", render_mode="video")
+    env.close()
