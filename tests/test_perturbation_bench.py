@@ -47,3 +47,15 @@ def test_tables_show_failures_and_the_paper(tmp_path):
     assert (tmp_path / "perturbation.png").stat().st_size > 0
     (row,) = summarise(results, ["OverhandKnot-v0"], [0.03])
     assert row["failures"] == {"missed_grasp": 2}
+
+
+def test_smoke_one_task_one_distance_one_trial(tmp_path):
+    from benchmarks.perturbation import run
+
+    results = run(["OverhandKnot-v0"], [0.03], 1, 0, 1, tmp_path, resume=False)
+    assert len(results) == 1 and results[0]["failure"] in (None, "physics_error", "trajopt_failure",
+                                                            "missed_grasp", "wrong_or_no_knot")
+    assert results[0]["decisions"] and "knot_type" in results[0]
+    assert "OverhandKnot-v0 | 3 cm" in (tmp_path / "perturbation.md").read_text()
+    again = run(["OverhandKnot-v0"], [0.03], 1, 0, 1, tmp_path, resume=True)  # nothing rerun
+    assert again == results
