@@ -39,6 +39,16 @@ def run(quick: bool = False) -> Section:
     env = gym.make(lib.task_id, disable_env_checker=True).unwrapped
     obs, _ = env.reset(seed=0, options={"state": lib.demos[0].segments[0].state, "perturb": {"distance": 0.03}})
     agent = TrajectoryTransferAgent(env, lib)
+    obs_clock = [0.0]
+    observe = env._observation
+
+    def timed_observation():  # time the env's own observation inside step, without extra calls
+        t = time.perf_counter()
+        out = observe()
+        obs_clock[0] += time.perf_counter() - t
+        return out
+
+    env._observation = timed_observation
     t_obs = t_exec = 0.0
     per_seg: list[dict] = []
     steps = 0
@@ -55,11 +65,10 @@ def run(quick: bool = False) -> Section:
             per_seg.append({"segment": f"{d.segment} ({d.segment_name})", "steps": d.steps,
                             "registration_s": d.registration_time, "trajopt_s": d.trajopt_time,
                             "trajopt_status": d.trajopt_status})
-        t0 = time.perf_counter()
+        t0, o0 = time.perf_counter(), obs_clock[0]
         obs, _, _, truncated, info = env.step(a)
-        t1 = time.perf_counter()
-        obs_t = _obs_time(env)
-        t_exec += (t1 - t0) - obs_t
+        obs_t = obs_clock[0] - o0
+        t_exec += (time.perf_counter() - t0) - obs_t
         t_obs += obs_t
         steps += 1
         if truncated:
@@ -71,17 +80,11 @@ def run(quick: bool = False) -> Section:
         total = r["registration_s"] + r["trajopt_s"] + r.get("obs_s", 0) + r.get("execution_s", 0)
         rows.append({**r, "total_s": total, "planning share": (r["registration_s"] + r["trajopt_s"]) / total})
     notes = [f"Library: {what} ({path.name}); OverhandKnot-v0 from its start state perturbed by 3 cm, seed 0.",
-             "obs_s: the observation (head-camera rendering and point cloud) summed over the segment's steps, "
-             "timed once per step on the same state; execution_s: the rest of env.step (physics, control, knot check).",
+             "obs_s: the observation (head-camera rendering and point cloud) inside env.step, summed over the "
+             "segment's steps; execution_s: the rest of env.step (physics, control, knot check).",
              f"Final: success {info.get('is_success')}, knot {info.get('knot_type')}, {steps} steps."]
     env.close()
     return Section("Agent: time per segment", rows, notes)
-
-
-def _obs_time(env) -> float:
-    t0 = time.perf_counter()
-    env._observation()
-    return time.perf_counter() - t0
 
 
 __all__ = ["run"]

@@ -31,7 +31,8 @@ def run(only: list[str] | None = None, quick: bool = False) -> list[Section]:
         out.append(section)
     header = meta.header()
     d = meta.results_dir()
-    suffix = "_quick" if quick else ""
+    # A partial run (--only) never overwrites the full report.
+    suffix = ("_" + "_".join(names) if only else "") + ("_quick" if quick else "")
     meta.write_json(d / f"speed{suffix}.json", {"meta": header, "sections": [asdict(s) for s in out]})
     md = "# lfd-bench speed\n\n" + meta.header_markdown(header) + "\n" + "".join(s.markdown() + "\n" for s in out)
     (d / f"speed{suffix}.md").write_text(md)
