@@ -59,10 +59,10 @@ def test_loop_segment_makes_one_crossing_tail_over(seed):
     assert info["holding"] == {"left": None, "right": None}
 
 
-@pytest.mark.xfail(reason="cover segment not yet robust: the tail crosses the loop twice (see report)", strict=False)
 def test_ties_overhand_seed0():
     env = gym.make("OverhandKnot-v0", obs_mode="state").unwrapped
     obs, _ = env.reset(seed=0)
     pol = OverhandDemonstrator(env)
-    _run(env, pol, obs, segments=len(pol.SEGMENTS))
+    _, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
     assert knot_type(env.physics.rope_vertices(), lift=UP) == "3_1"
+    assert info["is_success"]  # and both grippers have let go

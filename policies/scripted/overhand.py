@@ -18,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from policies.scripted.base import READY, ScriptedDemonstrator
-from policies.scripted.motion import Keyframe
+from lfd_env import robot
+from policies.scripted.motion import Keyframe, plan_segment
 from policies.scripted.rope_features import (
     Crossing,
     arc_lengths,
@@ -47,11 +48,13 @@ CARRY_HEIGHT = 0.07  # m, height of the carried point above the grasp height
 
 # segment 2 (cover); loop fractions run from the crossing's tail side (0) to its standing side (1)
 S_END = 0.02  # m, where a gripper holds the tail's end
-TAIL_PIN = 0.03  # m, the left gripper pins the tail this far before the crossing
+TAIL_PIN = 0.08  # m, the left gripper pins the tail this far before the crossing (clear of it:
+#   pinning right at the crossing pinches the standing part and the loop cannot grow) ...
+TAIL_PIN_FALLBACK = (0.05, 0.03)  # m, ... or closer, if the arms cannot reach around that pin
 COVER_AT = 0.75 # loop fraction of the standing-side strand that covers the end
 END_OUT = 0.05  # m, the end is laid this far outside that strand
 COVER_LIFT = 0.03  # m, the strand is lifted this high ...
-COVER_OUT = 0.15  # m, ... and laid this far out from where it was
+COVER_OUT = 0.12  # m, ... and laid this far out from where it was
 
 # segment 3 (pull_through)
 EXIT_AT = 0.3  # loop fraction of the tail-side strand the end is carried over
@@ -139,14 +142,46 @@ class OverhandDemonstrator(ScriptedDemonstrator):
         ]
         return kfs
 
-    def _cover(self, rope: np.ndarray) -> list[Keyframe]:
+    def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """The next joint-target action; a segment whose keyframes cannot be reached is planned
+        again with its fallback parameters (see :meth:`keyframe_options`)."""
+        c = self.env.controller
+        starting = not self.done and (self.segment < 0 or self._step >= len(self.plans[-1].joints))
+        if not starting or self.segment + 1 >= len(self.SEGMENTS):
+            return super().act(observation)
+        rope = np.asarray(observation["rope"], dtype=float)
+        gaps = {a: float(c.target[c.grip_idx[a]]) for a in robot.ARMS}
+        err: ValueError | None = None
+        for kfs in self.keyframe_options(self.segment + 1, rope):
+            try:
+                plan = plan_segment(self.env.model, self.env.data.qpos.copy(), c.target.copy(), gaps, kfs,
+                                    self.env.control_dt)
+            except ValueError as e:
+                err = e
+                continue
+            self.segment += 1
+            self.plans.append(plan)
+            self._step = 1
+            self.segment_started = True
+            return c.normalise(plan.joints[0]).astype(np.float32)
+        raise err  # every option unreachable
+
+    def keyframe_options(self, k: int, rope: np.ndarray):
+        """Keyframe lists for segment ``k``, preferred first."""
+        if k == 1:
+            for pin in (TAIL_PIN, *TAIL_PIN_FALLBACK):
+                yield self._cover(rope, pin)
+        else:
+            yield self.keyframes(k, rope)
+
+    def _cover(self, rope: np.ndarray, tail_pin: float = TAIL_PIN) -> list[Keyframe]:
         loop = Loop(rope)
         q, out_q = loop.strand_point(COVER_AT)
         _, _, n_q = frame_at(rope, loop.s_at(COVER_AT))
         target = q + END_OUT * out_q
         cover = q + COVER_OUT * out_q
         end, _, n_e = frame_at(rope, S_END)
-        pin, _, n_pin = frame_at(rope, loop.c.s_lo - TAIL_PIN)
+        pin, _, n_pin = frame_at(rope, loop.c.s_lo - tail_pin)
         kfs = [
             Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(end, n_e, APPROACH)},
                      {"left": OPEN, "right": OPEN}, 2.0),
