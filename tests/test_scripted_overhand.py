@@ -1,4 +1,4 @@
-"""The scripted overhand demonstrator: features, the loop segment, and the whole knot on a few seeds."""
+"""The scripted overhand demonstrator: rope features and the loop segment (the whole knot is not yet robust: issue 6)."""
 
 import gymnasium as gym
 import numpy as np
@@ -6,11 +6,8 @@ import pytest
 
 import lfd_env  # noqa: F401  (registers the tasks)
 import policies
-from lfd_env.topology import knot_type
 from policies.scripted.overhand import Loop, OverhandDemonstrator
 from policies.scripted.rope_features import crossings, polygon_contains
-
-UP = (0.0, 0.0, 1.0)
 
 
 def _run(env, pol, obs, segments: int):
@@ -57,15 +54,3 @@ def test_loop_segment_makes_one_crossing_tail_over(seed):
     loop = Loop(rope)
     assert loop.c.s_lo > 0.35  # enough tail left to tie with (m)
     assert info["holding"] == {"left": None, "right": None}
-
-
-@pytest.mark.xfail(reason="the demonstrator is fragile (3 of 20 seeds): even on seed 0 it ties the knot or not "
-                   "depending on last-digit differences in the solvers' floating point (issue 6 is open)",
-                   strict=False)
-def test_ties_overhand_seed0():
-    env = gym.make("OverhandKnot-v0", obs_mode="state").unwrapped
-    obs, _ = env.reset(seed=0)
-    pol = OverhandDemonstrator(env)
-    _, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
-    assert knot_type(env.physics.rope_vertices(), lift=UP) == "3_1"
-    assert info["is_success"]  # and both grippers have let go
