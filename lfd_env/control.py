@@ -61,6 +61,7 @@ class Controller:
         self.arm_act = np.array([act[n] for arm in robot.ARMS for n in robot.arm_joint_names(arm)])
         self.finger_act = {arm: [act[n] for n in robot.finger_joint_names(arm)] for arm in robot.ARMS}
         self.ff_gain = m.actuator_biasprm[self.arm_act, 2] / -m.actuator_gainprm[self.arm_act, 0]  # kv/kp
+        self._arm_cols = np.concatenate([self.arm_idx[a] for a in robot.ARMS])  # action entries of arm joints
         self.target = np.zeros(16)
         self.setpoint = np.zeros(16)
         self.setpoint_vel = np.zeros(16)
@@ -140,7 +141,7 @@ class Controller:
     def apply(self) -> None:
         """Write setpoints (with velocity feed-forward) to the actuators."""
         d = self.physics.data
-        arm_i = np.concatenate([self.arm_idx[a] for a in robot.ARMS])
+        arm_i = self._arm_cols
         d.ctrl[self.arm_act] = self.setpoint[arm_i] + self.ff_gain * self.setpoint_vel[arm_i]
         for arm in robot.ARMS:
             half = 0.5 * self.setpoint[self.grip_idx[arm]]
