@@ -45,30 +45,14 @@ class RopeParams:
         return self.length / (self.vertices - 1)
 
 
-def rope_points(params: RopeParams, centreline: np.ndarray) -> np.ndarray:
-    """Resample a centreline polyline to ``params.vertices`` points at equal arc length.
-
-    The rope's rest length is the centreline's length, so pass one of ``params.length``.
-    """
-    c = np.asarray(centreline, dtype=float)
-    if c.ndim != 2 or c.shape[1] != 3 or len(c) < 2:
-        raise ValueError(f"centreline must be (n>=2, 3), got {c.shape}")
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
-    t = np.linspace(0.0, s[-1], params.vertices)
-    return np.stack([np.interp(t, s, c[:, k]) for k in range(3)], axis=1)
-
-
-def rope_xml(params: RopeParams, points: np.ndarray, name: str = "rope") -> str:
-    """The ``<flexcomp>`` element of the rope with its vertices at ``points`` (world frame).
+def rope_xml(params: RopeParams, name: str = "rope") -> str:
+    """The ``<flexcomp>`` element of the rope, defined straight along x from the origin.
 
     The rod's rest shape is straight: bending stiffness pulls toward straight, as a real rope's
-    does (weakly), whatever layout the rope is laid in.
+    does (weakly), whatever layout the rope is laid in; tasks lay it out through the vertex
+    joints (:meth:`lfd_env.physics.Physics.set_rope_vertices`).
     """
-    p = np.asarray(points, dtype=float)
-    if p.shape != (params.vertices, 3):
-        raise ValueError(f"rope points must be ({params.vertices}, 3), got {p.shape}")
-    # Define the rod straight (its rest shape) and lay it out with qpos (see Scene.rope_qpos).
-    straight = np.zeros_like(p)
+    straight = np.zeros((params.vertices, 3))
     straight[:, 0] = np.linspace(0.0, params.length, params.vertices)
     pts = " ".join(f"{v:.6f}" for v in straight.ravel())
     r, g, b, a = params.rgba

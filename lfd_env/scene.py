@@ -81,7 +81,7 @@ def scene_xml(spec: SceneSpec) -> str:
     """The full MJCF text of the scene."""
     t = spec.table
     c = t.centre
-    rope = rope_xml(spec.rope, np.zeros((spec.rope.vertices, 3))) if spec.rope else ""
+    rope = rope_xml(spec.rope) if spec.rope else ""
     return f"""
 <mujoco model="lfd_env_scene">
   <compiler angle="radian" autolimits="true"/>

@@ -138,7 +138,7 @@ class TrajectoryTransferAgent:
         if not self.done and (self._plan is None or self._step >= len(self._plan)):
             self._look(observation)
         if self.done or self._plan is None:
-            return c.normalise(self._hold_target(observation)).astype(np.float32)
+            return c.normalise(c.target).astype(np.float32)  # hold still
         q = self._plan[self._step]
         self._step += 1
         return c.normalise(q).astype(np.float32)
@@ -241,9 +241,6 @@ class TrajectoryTransferAgent:
         for name, v in fixed.items():
             q[m.joint(name).qposadr[0]] = v
         return q
-
-    def _hold_target(self, observation: dict[str, np.ndarray]) -> np.ndarray:
-        return np.asarray(self.env.controller.target, dtype=float).copy()
 
     def decisions(self) -> list[dict[str, Any]]:
         """The log of every look as JSON-friendly dicts."""
