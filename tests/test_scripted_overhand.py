@@ -1,4 +1,4 @@
-"""The scripted overhand demonstrator: rope features and the loop segment (the whole knot is not yet robust: issue 6)."""
+"""The scripted overhand demonstrator: rope features, the loop segment and whole knots."""
 
 import gymnasium as gym
 import numpy as np
@@ -36,7 +36,7 @@ def test_crossings_and_polygon():
 def test_loads_through_policies_make_and_is_privileged():
     env = gym.make("OverhandKnot-v0", obs_mode="state")
     pol = policies.make("policies.scripted.overhand:OverhandDemonstrator", env)
-    assert pol.privileged and pol.SEGMENTS == ("loop", "cover", "pull_through")
+    assert pol.privileged and pol.SEGMENTS == ("loop", "place_end", "cover")
     with pytest.raises(ValueError):
         OverhandDemonstrator(gym.make("OverhandKnot-v0"))
 
@@ -54,3 +54,15 @@ def test_loop_segment_makes_one_crossing_tail_over(seed):
     loop = Loop(rope)
     assert loop.c.s_lo > 0.35  # enough tail left to tie with (m)
     assert info["holding"] == {"left": None, "right": None}
+
+
+def test_ties_the_knot_from_most_varied_layouts():
+    """Three seeded layouts (the closing note of issue 6 reports 20): at least two tied, released."""
+    tied = []
+    for seed in (2, 3, 4):
+        env = gym.make("OverhandKnot-v0", obs_mode="state").unwrapped
+        obs, _ = env.reset(seed=seed)
+        pol = OverhandDemonstrator(env)
+        obs, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
+        tied.append(bool(info.get("is_success")))
+    assert sum(tied) >= 2, tied

@@ -5,12 +5,17 @@ Three segments, each planned from the rope as it lies at the segment's start:
 1. ``loop``: the left gripper pins the standing part; the right gripper picks the rope up
    between the right end and the middle, swings it on the near side and lays it over the
    standing part, making a loop with one crossing (tail over standing part).
-2. ``cover``: the right gripper lays the tail's end beside the loop's standing-side strand,
-   outside the loop; the left gripper then lifts that strand and lays it beyond the end, so the
-   end lies inside the loop and the tail passes *under* the loop's standing-side strand.
-3. ``pull_through``: the right gripper picks the end up inside the loop and carries it *over*
-   the loop's tail-side strand and out, well clear of the knot, while the left gripper pins the
-   loop; both ends then lie outside and lifting them closes an alternating trefoil.
+2. ``place_end``: the right gripper carries the tail's end around and drags it along the table
+   toward the loop's side away from the standing part, so the tail lies straight behind it;
+   released, the end springs back a little and comes to rest outside the loop.
+3. ``cover``: the left gripper lifts the loop strand nearest the end high, carries it over the
+   end and lays it down beyond: the end now lies inside the loop and the tail passes *under*
+   the loop's strand. Lifting the ends (the task's closure) pulls the end up through the loop:
+   with the tail over the standing part at the first crossing, an alternating trefoil.
+
+Why not a gripper pulling the end under a strand: the grippers grasp top-down, so the end can
+only pass under a strand if the strand is laid over it. Why the end is not held during the
+cover: the strand has to pass over the tail beyond the end, where the holding arm would be.
 """
 
 from __future__ import annotations
@@ -46,19 +51,17 @@ S_OVER = 0.78  # m, the carried point crosses the standing part here ...
 OVER_BEYOND = 0.09  # m, ... and is put down this far beyond it (far side)
 CARRY_HEIGHT = 0.07  # m, height of the carried point above the grasp height
 
-# segment 2 (cover); loop fractions run from the crossing's tail side (0) to its standing side (1)
-S_END = 0.02  # m, where a gripper holds the tail's end
-TAIL_PIN = 0.08  # m, the left gripper pins the tail this far before the crossing (clear of it:
-#   pinning right at the crossing pinches the standing part and the loop cannot grow) ...
-TAIL_PIN_FALLBACK = (0.05, 0.03)  # m, ... or closer, if the arms cannot reach around that pin
-COVER_AT = 0.75 # loop fraction of the standing-side strand that covers the end
-END_OUT = 0.05  # m, the end is laid this far outside that strand
-COVER_LIFT = 0.03  # m, the strand is lifted this high ...
-COVER_OUT = 0.12  # m, ... and laid this far out from where it was
+# segment 2 (place_end)
+S_END = 0.02  # m, where the right gripper holds the tail's end
+END_OUT = 0.05  # m, the end is dragged to this far outside the loop ...
+DRAG_RUN = 0.22  # m, ... along a straight run this long on the table ...
+DRAG_TILT = 1.0  # ... coming from the far side (tan of the angle from the outward direction):
+#   the tail's slack then curls away from the robot, clear of the loop's near side
 
-# segment 3 (pull_through)
-EXIT_AT = 0.3  # loop fraction of the tail-side strand the end is carried over
-EXIT_OUT = 0.12  # m, the end is laid this far beyond that strand
+# segment 3 (cover)
+COVER_LIFT = 0.14  # m, the loop strand is lifted this high (clear of the end) ...
+COVER_BEYOND = 0.05  # m, ... and laid this far beyond the end
+END_CLEAR = 0.03  # m, the strand picked is at least this far along the loop from its crossing
 
 
 def grip_pose(p: np.ndarray, across: np.ndarray, height: float = 0.0) -> np.ndarray:
@@ -106,17 +109,17 @@ def first_loop(rope: np.ndarray) -> Crossing:
 
 
 class OverhandDemonstrator(ScriptedDemonstrator):
-    """Ties an overhand knot (trefoil) in three segments: loop, cover, pull_through.
+    """Ties an overhand knot (trefoil) in three segments: loop, place_end, cover.
 
     Reads ``observation["rope"]`` (privileged); every feature (loop, crossing, strands, end) is
     found again from the rope at the start of each segment.
     """
 
-    SEGMENTS = ("loop", "cover", "pull_through")
+    SEGMENTS = ("loop", "place_end", "cover")
 
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
-        return [self._loop, self._cover, self._pull_through][k](rope)
+        return [self._loop, self._place_end, self._cover][k](rope)
 
     def _loop(self, rope: np.ndarray) -> list[Keyframe]:
         pin, _, n_pin = frame_at(rope, S_PIN)
@@ -125,7 +128,7 @@ class OverhandDemonstrator(ScriptedDemonstrator):
         c, _, n_c = frame_at(rope, S_OVER)
         drop = c - OVER_BEYOND * n_c  # far side of the standing part
         swing = sw + SWING_OUT * n_sw  # near side
-        kfs = [
+        return [
             Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(g, n_g, APPROACH)},
                      {"left": OPEN, "right": OPEN}, 2.5),
             Keyframe({"left": grip_pose(pin, n_pin), "right": grip_pose(g, n_g)}, {}, 1.0, d_safe=0.0),
@@ -140,80 +143,47 @@ class OverhandDemonstrator(ScriptedDemonstrator):
             Keyframe({"left": grip_pose(pin, n_pin, 0.10)}, {}, 0.8),
             Keyframe(dict(READY), {}, 1.5),
         ]
-        return kfs
 
-    def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
-        """The next joint-target action; a segment whose keyframes cannot be reached is planned
-        again with its fallback parameters (see :meth:`keyframe_options`)."""
-        c = self.env.controller
-        starting = not self.done and (self.segment < 0 or self._step >= len(self.plans[-1].joints))
-        if not starting or self.segment + 1 >= len(self.SEGMENTS):
-            return super().act(observation)
-        rope = np.asarray(observation["rope"], dtype=float)
-        gaps = {a: float(c.target[c.grip_idx[a]]) for a in robot.ARMS}
-        err: ValueError | None = None
-        for kfs in self.keyframe_options(self.segment + 1, rope):
-            try:
-                plan = plan_segment(self.env.model, self.env.data.qpos.copy(), c.target.copy(), gaps, kfs,
-                                    self.env.control_dt)
-            except ValueError as e:
-                err = e
-                continue
-            self.segment += 1
-            self.plans.append(plan)
-            self._step = 1
-            self.segment_started = True
-            return c.normalise(plan.joints[0]).astype(np.float32)
-        raise err  # every option unreachable
-
-    def keyframe_options(self, k: int, rope: np.ndarray):
-        """Keyframe lists for segment ``k``, preferred first."""
-        if k == 1:
-            for pin in (TAIL_PIN, *TAIL_PIN_FALLBACK):
-                yield self._cover(rope, pin)
-        else:
-            yield self.keyframes(k, rope)
-
-    def _cover(self, rope: np.ndarray, tail_pin: float = TAIL_PIN) -> list[Keyframe]:
+    def _place_end(self, rope: np.ndarray) -> list[Keyframe]:
         loop = Loop(rope)
-        q, out_q = loop.strand_point(COVER_AT)
-        _, _, n_q = frame_at(rope, loop.s_at(COVER_AT))
-        target = q + END_OUT * out_q
-        cover = q + COVER_OUT * out_q
+        q, out = loop.side_point()
         end, _, n_e = frame_at(rope, S_END)
-        pin, _, n_pin = frame_at(rope, loop.c.s_lo - tail_pin)
-        kfs = [
-            Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(end, n_e, APPROACH)},
-                     {"left": OPEN, "right": OPEN}, 2.0),
-            Keyframe({"left": grip_pose(pin, n_pin), "right": grip_pose(end, n_e)}, {}, 0.8, d_safe=0.0),
-            Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.4, d_safe=0.0),
+        target = q + END_OUT * out
+        run = out + np.array([DRAG_TILT, 0.0, 0.0])
+        run[2] = 0.0
+        start = target + DRAG_RUN * run / np.linalg.norm(run)
+        return [
+            *pick("right", end, n_e, reach=2.0),
             Keyframe({"right": grip_pose(end, n_e, CARRY_HEIGHT)}, {}, 0.8),
-            Keyframe({"right": grip_pose(target, n_q, CARRY_HEIGHT)}, {}, 1.5),
-            *place("right", target, n_q, lift=0.04),
-            *pick("right", q, n_q, reach=0.6, above=0.04, gap=NARROW),
-            Keyframe({"right": grip_pose(q, n_q, COVER_LIFT)}, {}, 0.6),
-            Keyframe({"right": grip_pose(cover, n_q, COVER_LIFT)}, {}, 1.5),
-            *place("right", cover, n_q),
-            Keyframe({}, {"left": OPEN}, 0.4),
+            Keyframe({"right": grip_pose(start, out, CARRY_HEIGHT)}, {}, 1.5),
+            Keyframe({"right": grip_pose(start, out, 0.005)}, {}, 0.6, d_safe=0.0),
+            Keyframe({"right": grip_pose(target, out, 0.005)}, {}, 1.5, d_safe=0.0),
+            Keyframe({}, {"right": OPEN}, 0.4, d_safe=0.0),
+            Keyframe({"right": grip_pose(target, out, 0.10)}, {}, 0.6),
+            Keyframe({"right": READY["right"]}, {}, 1.0),
+        ]
+
+    def _cover(self, rope: np.ndarray) -> list[Keyframe]:
+        loop = Loop(rope)
+        end = point_at(rope, S_END)
+        if loop.contains(end)[0]:
+            raise ValueError("the rope's end already lies inside the loop: nothing to cover")
+        s_q, q = loop.nearest_strand_point(end, clear=END_CLEAR)
+        out = end - q
+        out[2] = 0.0
+        d = float(np.linalg.norm(out))
+        out /= d
+        _, _, n_q = frame_at(rope, s_q)
+        cover = q + (d + COVER_BEYOND) * out
+        return [
+            *pick("left", q, n_q, reach=1.5, gap=NARROW),
+            Keyframe({"left": grip_pose(q, n_q, COVER_LIFT)}, {}, 1.0),
+            Keyframe({"left": grip_pose(cover, n_q, COVER_LIFT)}, {}, 1.0),
+            Keyframe({"left": grip_pose(cover, n_q, 0.01)}, {}, 1.5, d_safe=0.0),
+            Keyframe({}, {"left": OPEN}, 0.4, d_safe=0.0),
+            Keyframe({"left": grip_pose(cover, n_q, 0.10)}, {}, 0.6),
             Keyframe(dict(READY), {}, 1.5),
         ]
-        return kfs
-
-    def _pull_through(self, rope: np.ndarray) -> list[Keyframe]:
-        loop = Loop(rope)
-        p_i, out_i = loop.strand_point(EXIT_AT)
-        _, _, n_i = frame_at(rope, loop.s_at(EXIT_AT))
-        end, _, n_e = frame_at(rope, S_END)
-        exit_ = p_i + EXIT_OUT * out_i
-        kfs = [
-            *pick("right", end, n_e, reach=1.5),
-            Keyframe({"right": grip_pose(end, n_e, CARRY_HEIGHT)}, {}, 0.8),
-            Keyframe({"right": grip_pose(p_i, n_i, CARRY_HEIGHT)}, {}, 1.0),
-            Keyframe({"right": grip_pose(exit_, n_i, CARRY_HEIGHT)}, {}, 1.0),
-            *place("right", exit_, n_i),
-            Keyframe(dict(READY), {}, 1.2),
-        ]
-        return kfs
 
 
 class Loop:
@@ -243,6 +213,26 @@ class Loop:
         out = p - self.centroid
         out[2] = 0.0
         return p, out / np.linalg.norm(out)
+
+    def _inner(self, clear: float = 0.0) -> np.ndarray:
+        a = arc_lengths(self.rope)
+        return np.where((a > self.c.s_lo + clear) & (a < self.c.s_hi - clear))[0]
+
+    def side_point(self) -> tuple[np.ndarray, np.ndarray]:
+        """(point, unit outward direction) of the loop's vertex farthest toward the robot's right
+        (the side away from the standing part, where the tail's end is brought)."""
+        idx = self._inner()
+        i = idx[np.argmin(self.rope[idx, 1])]
+        out = self.rope[i] - self.centroid
+        out[2] = 0.0
+        return self.rope[i].copy(), out / np.linalg.norm(out)
+
+    def nearest_strand_point(self, p: np.ndarray, clear: float = 0.0) -> tuple[float, np.ndarray]:
+        """(arc length, point) of the loop vertex nearest ``p`` seen from above, at least ``clear``
+        along the rope from the crossing."""
+        idx = self._inner(clear)
+        i = idx[np.argmin(np.linalg.norm(self.rope[idx, :2] - np.asarray(p)[:2], axis=1))]
+        return float(arc_lengths(self.rope)[i]), self.rope[i].copy()
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
         """Which points lie inside the loop, seen from above."""
