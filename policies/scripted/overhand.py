@@ -55,8 +55,9 @@ CARRY_HEIGHT = 0.07  # m, height of the carried point above the grasp height
 S_END = 0.02  # m, where the right gripper holds the tail's end
 END_OUT = 0.05  # m, the end is dragged to this far outside the loop ...
 DRAG_RUN = 0.22  # m, ... along a straight run this long on the table ...
-DRAG_TILT = 1.0  # ... coming from the far side (tan of the angle from the outward direction):
-#   the tail's slack then curls away from the robot, clear of the loop's near side
+DRAG_TILT = 2.0  # ... coming from the far side (tan of the angle from the outward direction):
+#   the tail's slack then curls away from the robot, clear of the loop's near side (with 1.0,
+#   16/20 seeded layouts tied: in the others the slack curled under the loop's near side)
 
 # segment 3 (cover)
 COVER_LIFT = 0.14  # m, the loop strand is lifted this high (clear of the end) ...
