@@ -97,7 +97,10 @@ class ConvexSubproblem:
         self.G.value = data.G
         self.lower.value = data.lower
         self.upper.value = data.upper
-        self.problem.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
+        # warm_start=False: cvxpy would otherwise update the previous Clarabel solver in place, whose
+        # result differs in the last digits from a fresh solver's: outcomes then depended on what the
+        # process had solved before (a benchmark's results on its number of workers)
+        self.problem.solve(solver=cp.CLARABEL, warm_start=False, **CLARABEL_SETTINGS)
         if self.dq.value is None or self.problem.status not in ("optimal", "optimal_inaccurate"):
             raise cp.error.SolverError(f"Clarabel returned status {self.problem.status}")
         return np.asarray(self.dq.value), float(self.problem.value)
