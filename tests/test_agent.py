@@ -100,3 +100,13 @@ def test_nearest_mode_picks_the_segment_then_done(grasp_lift):
     _run(env, agent, obs, steps=400)
     names = [d["segment_name"] for d in agent.decisions()]
     assert names[0] == "lift_end" and names[-1] == "done", names
+
+
+def test_an_empty_view_is_a_clear_error(grasp_lift):
+    lib, _ = grasp_lift
+    env = gym.make("OverhandKnot-v0", disable_env_checker=True).unwrapped
+    obs, _ = env.reset(seed=0, options={"state": lib.demos[0].segments[0].state})
+    agent = TrajectoryTransferAgent(env, lib)
+    seen = dict(obs, points=np.repeat(obs["points"][:1], len(obs["points"]), axis=0))  # one pixel of rope
+    with pytest.raises(ValueError, match="out of the head camera's view"):
+        agent.act(seen)

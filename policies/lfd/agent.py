@@ -82,6 +82,10 @@ class SegmentDecision:
         return asdict(self)
 
 
+#: Fewest occupied voxels in an observed cloud the agent will register onto.
+MIN_VOXELS = 10
+
+
 class TrajectoryTransferAgent:
     """The paper's trajectory-transfer agent.
 
@@ -178,6 +182,10 @@ class TrajectoryTransferAgent:
         s = self.settings
         cloud = np.asarray(observation["points"], dtype=float)
         y = voxel_downsample(cloud, s.voxel)
+        if len(y) < MIN_VOXELS:
+            raise ValueError(f"the observed point cloud fills only {len(y)} voxels of {s.voxel} m (at least "
+                             f"{MIN_VOXELS} needed to register): the object is out of the head camera's view "
+                             "(off the table?)")
         if len(self.log) >= (s.max_segments if s.mode == "nearest" else len(self.library.demos[s.demo].segments)):
             self._finish()
             return
