@@ -1,9 +1,9 @@
 """The paper's agent on a one-segment demonstration: reproduction, rigid transfer, bad libraries."""
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
+from rigid import move_rope_rigidly
 
 import policies
 from lfd_env.demos import DemoLibrary, load_demos, save_demos
@@ -52,13 +52,8 @@ def test_rigidly_moved_rope_gets_a_rigid_transfer(grasp_lift):
     lib, _ = grasp_lift
     env = gym.make("OverhandKnot-v0", disable_env_checker=True).unwrapped
     env.reset(seed=0, options={"state": lib.demos[0].segments[0].state})
-    th, shift = np.deg2rad(8.0), np.array([0.04, 0.04, 0.0])  # stays on the table, in reach
-    R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
-    r = env.physics.rope_vertices("world")
-    c = r.mean(axis=0)
-    env.physics.set_rope_vertices((r - c) @ R.T + c + shift)
-    mujoco.mj_forward(env.model, env.data)
-    env._settle(0.3)
+    shift = np.array([0.04, 0.04, 0.0])  # stays on the table, in reach
+    R, c = move_rope_rigidly(env, 8.0, shift)
     assert env.physics.rope_vertices()[:, 2].min() > 0.6  # still on the table
     obs = env._observation()
     agent = TrajectoryTransferAgent(env, lib)

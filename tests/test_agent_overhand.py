@@ -1,8 +1,13 @@
 """The paper's agent on the shipped overhand demonstration (issue 8's acceptance, short form)."""
 
+import gymnasium as gym
 import pytest
+from rigid import move_rope_rigidly
 
+import lfd_env  # noqa: F401  (registers the tasks)
 from benchmarks.tie import run_episode, shipped_demos
+from lfd_env.demos import load_demos
+from policies.lfd import TrajectoryTransferAgent
 
 
 @pytest.fixture(scope="module")
@@ -26,23 +31,10 @@ def test_ties_the_knot_from_a_rigidly_moved_start(demos):
 
     (The issue asks for 30 degrees: the 1.2 m rope turned 30 degrees leaves the table's front edge.)
     """
-    import gymnasium as gym
-    import mujoco
-    import numpy as np
-
-    from lfd_env.demos import load_demos
-    from policies.lfd import TrajectoryTransferAgent
-
     lib = load_demos(demos, "OverhandKnot-v0")
     env = gym.make("OverhandKnot-v0", disable_env_checker=True).unwrapped
     env.reset(seed=0, options={"state": lib.demos[0].segments[0].state})
-    th = np.deg2rad(20.0)
-    R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
-    r = env.physics.rope_vertices("world")
-    c = r.mean(axis=0)
-    env.physics.set_rope_vertices((r - c) @ R.T + c + np.array([0.0, 0.10, 0.0]))
-    mujoco.mj_forward(env.model, env.data)
-    env._settle(0.3)
+    move_rope_rigidly(env, 20.0, (0.0, 0.10, 0.0))
     assert env.physics.rope_vertices()[:, 2].min() > 0.6  # still on the table
     obs = env._observation()
     agent = TrajectoryTransferAgent(env, lib)

@@ -1,6 +1,6 @@
 """``lfd-demos``: record demonstrations with scripted demonstrators, replay them, show them.
 
-    lfd-demos record --task OverhandKnot-v0 --seeds 0 --out assets/demos/overhand.h5
+    lfd-demos record --task OverhandKnot-v0 --seeds 1 --out assets/demos/overhand.h5
     lfd-demos replay assets/demos/overhand.h5
     lfd-demos show assets/demos/overhand.h5 --video overhand.mp4
 """

@@ -23,8 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from policies.scripted.base import READY, ScriptedDemonstrator
-from lfd_env import robot
-from policies.scripted.motion import Keyframe, plan_segment
+from policies.scripted.motion import Keyframe
 from policies.scripted.rope_features import (
     Crossing,
     arc_lengths,
@@ -87,17 +86,6 @@ def pick(arm: str, p: np.ndarray, across: np.ndarray, reach: float = 1.2,
         Keyframe({arm: grip_pose(p, across, above)}, {arm: gap}, reach),
         Keyframe({arm: grip_pose(p, across)}, {}, 0.8, d_safe=0.0),
         Keyframe({}, {arm: CLOSED}, 0.4, d_safe=0.0),
-    ]
-
-
-def place(arm: str, p: np.ndarray, across: np.ndarray, height: float = 0.01,
-          lift: float = APPROACH) -> list[Keyframe]:
-    """Keyframes that lower ``arm`` to ``height`` above the grasp height at ``p``, open it and
-    rise to ``lift``."""
-    return [
-        Keyframe({arm: grip_pose(p, across, height)}, {}, 0.6, d_safe=0.0),
-        Keyframe({}, {arm: OPEN}, 0.4, d_safe=0.0),
-        Keyframe({arm: grip_pose(p, across, lift)}, {}, 0.6),
     ]
 
 
@@ -199,21 +187,8 @@ class Loop:
     def __init__(self, rope: np.ndarray) -> None:
         self.rope = rope
         self.c = first_loop(rope)
-        a = arc_lengths(rope)
-        inside = (a > self.c.s_lo) & (a < self.c.s_hi)
-        self.polygon = np.vstack([self.c.point[:2], rope[inside, :2]])
+        self.polygon = np.vstack([self.c.point[:2], rope[self._inner(), :2]])
         self.centroid = np.array([*self.polygon.mean(axis=0), self.c.point[2]])
-
-    def s_at(self, fraction: float) -> float:
-        """Arc length of the loop point ``fraction`` of the way from the tail side to the standing side."""
-        return self.c.s_lo + fraction * (self.c.s_hi - self.c.s_lo)
-
-    def strand_point(self, fraction: float) -> tuple[np.ndarray, np.ndarray]:
-        """(point, unit horizontal outward direction from the centroid) at loop ``fraction``."""
-        p = point_at(self.rope, self.s_at(fraction))
-        out = p - self.centroid
-        out[2] = 0.0
-        return p, out / np.linalg.norm(out)
 
     def _inner(self, clear: float = 0.0) -> np.ndarray:
         a = arc_lengths(self.rope)
