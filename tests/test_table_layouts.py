@@ -1,0 +1,85 @@
+"""Knots as a two-armed robot lays them on a table, read with the lifted closure.
+
+Each layout is a rope drawn from planar control points ``(u, v, layer)``: ``u`` to the robot's
+right, ``v`` away from it (m), ``layer`` the height order where strands cross (the strand laid
+later is higher). These are the end states scripted demonstrators aim for; the crossing flips
+check that the check really depends on which strand a move lays on top.
+"""
+
+import numpy as np
+import pytest
+
+from lfd_env.topology import knot_type
+
+UP = (0.0, 0.0, 1.0)
+TABLE = 0.655  # m, rope axis height on the table
+LAYER = 0.012  # m, one rope thickness
+
+
+def layered_rope(cps: list[tuple[float, float, float]], per_edge: int = 12) -> np.ndarray:
+    """(n, 3) rope in the base frame (x away, y left) through planar control points with layers."""
+    c = np.asarray(cps, dtype=float)
+    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)[:, None]
+    pts = np.vstack([(1 - t) * a + t * b for a, b in zip(c[:-1], c[1:])] + [c[-1:]])
+    return np.column_stack([pts[:, 1], -pts[:, 0], TABLE + LAYER * pts[:, 2]])
+
+
+def overhand(cover: int = 1) -> list:
+    """From the tail's end inside the loop: out under the loop's right strand, round the near side,
+    over the standing part at the loop's neck, round the loop, off to the left end."""
+    return [(0.18, 0.55, 0), (0.30, 0.55, 0), (0.30, 0.38, 0), (-0.10, 0.38, 0), (-0.10, 0.45, 1),
+            (-0.10, 0.55, 1), (-0.05, 0.65, 1), (0.22, 0.65, 1), (0.24, 0.55, 2 if cover > 0 else -1), (0.22, 0.48, 1),
+            (0.05, 0.45, 0), (-0.20, 0.50, 0), (-0.6, 0.5, 0)]
+
+
+def figure_eight_by_hand() -> list:
+    """The flat figure-eight a person ties, from the standing end: loop (tail over the standing
+    part), the tail round behind the standing part, over the loop's top and out under its bottom."""
+    return [(-0.6, 0.50, 0), (-0.35, 0.50, 0), (-0.28, 0.50, 1), (-0.20, 0.50, 0), (-0.08, 0.50, 0),
+            (0.05, 0.42, 0), (0.18, 0.50, 0), (0.15, 0.65, 0), (0.0, 0.68, 0), (-0.08, 0.60, 0),
+            (-0.08, 0.50, 1), (-0.08, 0.38, 0), (-0.2, 0.38, 0), (-0.28, 0.38, 0), (-0.28, 0.62, 0),
+            (-0.1, 0.72, 0), (-0.04, 0.67, 1), (0.05, 0.60, 0), (0.1, 0.47, -1), (0.15, 0.35, 0)]
+
+
+def figure_eight_thread(cover: int = 1, over: int = 1) -> list:
+    """A figure-eight reachable with top-down grasps, from the tail's end: the loop (tail over the
+    standing part at the neck); the tail wrapped round the loop's far side and right side, laid over
+    the loop's near strand into the loop (``over``); the loop's far strand laid over the tail near
+    its end (``cover``), which leaves the end in the pocket between the loop and the wrapped tail."""
+    return [(-0.02, 0.600, 0), (-0.02, 0.57, -cover), (-0.02, 0.52, 0), (0.05, 0.45, over), (0.09, 0.41, 0),
+            (0.14, 0.50, 0), (0.11, 0.63, 0), (0.0, 0.66, 0), (-0.09, 0.63, 0), (-0.085, 0.545, 1),
+            (-0.075, 0.44, 0), (0.0, 0.41, 0), (0.05, 0.45, -over), (0.085, 0.50, 0), (0.04, 0.57, 0),
+            (-0.02, 0.57, cover), (-0.06, 0.565, 0), (-0.085, 0.545, -1), (-0.12, 0.50, 0), (-0.5, 0.5, 0)]
+
+
+def figure_eight_twist(inner: int = -1, outer: int = 1) -> list:
+    """A twist-knot figure-eight, from the tail's end inside the loop: out under the loop's right
+    strand (the clasp), round the near side, then the two strands leaving the loop twisted twice
+    (``outer`` and ``inner``: +1 the tail's strand over)."""
+    return [(0.10, 0.50, 0), (0.26, 0.50, 0), (0.26, 0.30, 0), (-0.36, 0.30, 0), (-0.36, 0.44, 0),
+            (-0.30, 0.44, 0), (-0.25, 0.47, outer), (-0.20, 0.51, 0), (-0.15, 0.51, 0), (-0.11, 0.47, inner),
+            (-0.06, 0.43, 0), (0.05, 0.38, 0), (0.16, 0.42, 0), (0.20, 0.50, 1), (0.16, 0.60, 0),
+            (0.05, 0.62, 0), (-0.06, 0.57, 0), (-0.11, 0.47, -inner), (-0.15, 0.43, 0), (-0.20, 0.43, 0),
+            (-0.25, 0.47, -outer), (-0.30, 0.51, 0), (-0.6, 0.51, 0)]
+
+
+@pytest.mark.parametrize("cps, expected", [
+    (overhand(), "3_1"),
+    (overhand(cover=-1), "unknot"),  # the end put on top of the loop's strand: slides out
+    (figure_eight_by_hand(), "4_1"),
+    (figure_eight_thread(), "4_1"),
+    (figure_eight_thread(over=-1), "unknot"),
+    (figure_eight_thread(cover=-1), "unknot"),
+    (figure_eight_thread(cover=-1, over=-1), "3_1"),
+    (figure_eight_twist(), "4_1"),
+    (figure_eight_twist(inner=1), "unknot"),  # both twists the same way round: they cancel
+    (figure_eight_twist(inner=1, outer=-1), "3_1"),
+])
+def test_table_layouts(cps, expected):
+    assert knot_type(layered_rope(cps), lift=UP) == expected
+
+
+def test_layouts_read_the_same_from_either_end():
+    for cps in (overhand(), figure_eight_by_hand(), figure_eight_thread(), figure_eight_twist()):
+        r = layered_rope(cps)
+        assert knot_type(r, lift=UP) == knot_type(r[::-1].copy(), lift=UP)
