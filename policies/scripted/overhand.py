@@ -97,6 +97,81 @@ def first_loop(rope: np.ndarray) -> Crossing:
     return min(cs, key=lambda c: c.s_hi - c.s_lo)
 
 
+def make_loop(rope: np.ndarray) -> list[Keyframe]:
+    """Segment ``loop``: pin the standing part, carry the rope round the near side and over it."""
+    pin, _, n_pin = frame_at(rope, S_PIN)
+    g, _, n_g = frame_at(rope, S_CARRY)
+    sw, _, n_sw = frame_at(rope, S_SWING)
+    c, _, n_c = frame_at(rope, S_OVER)
+    drop = c - OVER_BEYOND * n_c  # far side of the standing part
+    swing = sw + SWING_OUT * n_sw  # near side
+    return [
+        Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(g, n_g, APPROACH)},
+                 {"left": OPEN, "right": OPEN}, 2.5),
+        Keyframe({"left": grip_pose(pin, n_pin), "right": grip_pose(g, n_g)}, {}, 1.0, d_safe=0.0),
+        Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.5, d_safe=0.0),
+        Keyframe({"right": grip_pose(g, n_g, 0.06)}, {}, 0.8),
+        Keyframe({"right": grip_pose(swing, n_g, CARRY_HEIGHT)}, {}, 1.5),
+        Keyframe({"right": grip_pose(c, n_c, CARRY_HEIGHT)}, {}, 1.0),
+        Keyframe({"right": grip_pose(drop, n_c, 0.02)}, {}, 1.0),
+        Keyframe({}, {"right": OPEN}, 0.5),
+        Keyframe({"right": grip_pose(drop, n_c, 0.10)}, {}, 0.8),
+        Keyframe({}, {"left": OPEN}, 0.5),
+        Keyframe({"left": grip_pose(pin, n_pin, 0.10)}, {}, 0.8),
+        Keyframe(dict(READY), {}, 1.5),
+    ]
+
+
+def place_end(rope: np.ndarray, *, side: float = 0.0, drag_run: float = DRAG_RUN,
+              drag_tilt: float = DRAG_TILT, end_out: float = END_OUT) -> list[Keyframe]:
+    """Segment ``place_end``: the right gripper drags the tail's end in along the table to
+    ``end_out`` outside the loop's vertex farthest in direction ``side`` (see
+    :meth:`Loop.side_point`), along a straight run ``drag_run`` long coming from the far side
+    (``drag_tilt``: tan of its angle from the outward direction), and lets go."""
+    loop = Loop(rope)
+    q, out = loop.side_point(side)
+    end, _, n_e = frame_at(rope, S_END)
+    target = q + end_out * out
+    run = out + np.array([drag_tilt, 0.0, 0.0])
+    run[2] = 0.0
+    start = target + drag_run * run / np.linalg.norm(run)
+    return [
+        *pick("right", end, n_e, reach=2.0),
+        Keyframe({"right": grip_pose(end, n_e, CARRY_HEIGHT)}, {}, 0.8),
+        Keyframe({"right": grip_pose(start, out, CARRY_HEIGHT)}, {}, 1.5),
+        Keyframe({"right": grip_pose(start, out, 0.005)}, {}, 0.6, d_safe=0.0),
+        Keyframe({"right": grip_pose(target, out, 0.005)}, {}, 1.5, d_safe=0.0),
+        Keyframe({}, {"right": OPEN}, 0.4, d_safe=0.0),
+        Keyframe({"right": grip_pose(target, out, 0.10)}, {}, 0.6),
+        Keyframe({"right": READY["right"]}, {}, 1.0),
+    ]
+
+
+def cover(rope: np.ndarray) -> list[Keyframe]:
+    """Segment ``cover``: the left gripper lifts the loop strand nearest the end high, carries it
+    over the end and lays it down beyond, so the end lies inside the loop, under its strand."""
+    loop = Loop(rope)
+    end = point_at(rope, S_END)
+    if loop.contains(end)[0]:
+        raise ValueError("the rope's end already lies inside the loop: nothing to cover")
+    s_q, q = loop.nearest_strand_point(end, clear=END_CLEAR)
+    out = end - q
+    out[2] = 0.0
+    d = float(np.linalg.norm(out))
+    out /= d
+    _, _, n_q = frame_at(rope, s_q)
+    laid = q + (d + COVER_BEYOND) * out
+    return [
+        *pick("left", q, n_q, reach=1.5, gap=NARROW),
+        Keyframe({"left": grip_pose(q, n_q, COVER_LIFT)}, {}, 1.0),
+        Keyframe({"left": grip_pose(laid, n_q, COVER_LIFT)}, {}, 1.0),
+        Keyframe({"left": grip_pose(laid, n_q, 0.01)}, {}, 1.5, d_safe=0.0),
+        Keyframe({}, {"left": OPEN}, 0.4, d_safe=0.0),
+        Keyframe({"left": grip_pose(laid, n_q, 0.10)}, {}, 0.6),
+        Keyframe(dict(READY), {}, 1.5),
+    ]
+
+
 class OverhandDemonstrator(ScriptedDemonstrator):
     """Ties an overhand knot (trefoil) in three segments: loop, place_end, cover.
 
@@ -108,71 +183,7 @@ class OverhandDemonstrator(ScriptedDemonstrator):
 
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
-        return [self._loop, self._place_end, self._cover][k](rope)
-
-    def _loop(self, rope: np.ndarray) -> list[Keyframe]:
-        pin, _, n_pin = frame_at(rope, S_PIN)
-        g, _, n_g = frame_at(rope, S_CARRY)
-        sw, _, n_sw = frame_at(rope, S_SWING)
-        c, _, n_c = frame_at(rope, S_OVER)
-        drop = c - OVER_BEYOND * n_c  # far side of the standing part
-        swing = sw + SWING_OUT * n_sw  # near side
-        return [
-            Keyframe({"left": grip_pose(pin, n_pin, APPROACH), "right": grip_pose(g, n_g, APPROACH)},
-                     {"left": OPEN, "right": OPEN}, 2.5),
-            Keyframe({"left": grip_pose(pin, n_pin), "right": grip_pose(g, n_g)}, {}, 1.0, d_safe=0.0),
-            Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.5, d_safe=0.0),
-            Keyframe({"right": grip_pose(g, n_g, 0.06)}, {}, 0.8),
-            Keyframe({"right": grip_pose(swing, n_g, CARRY_HEIGHT)}, {}, 1.5),
-            Keyframe({"right": grip_pose(c, n_c, CARRY_HEIGHT)}, {}, 1.0),
-            Keyframe({"right": grip_pose(drop, n_c, 0.02)}, {}, 1.0),
-            Keyframe({}, {"right": OPEN}, 0.5),
-            Keyframe({"right": grip_pose(drop, n_c, 0.10)}, {}, 0.8),
-            Keyframe({}, {"left": OPEN}, 0.5),
-            Keyframe({"left": grip_pose(pin, n_pin, 0.10)}, {}, 0.8),
-            Keyframe(dict(READY), {}, 1.5),
-        ]
-
-    def _place_end(self, rope: np.ndarray) -> list[Keyframe]:
-        loop = Loop(rope)
-        q, out = loop.side_point()
-        end, _, n_e = frame_at(rope, S_END)
-        target = q + END_OUT * out
-        run = out + np.array([DRAG_TILT, 0.0, 0.0])
-        run[2] = 0.0
-        start = target + DRAG_RUN * run / np.linalg.norm(run)
-        return [
-            *pick("right", end, n_e, reach=2.0),
-            Keyframe({"right": grip_pose(end, n_e, CARRY_HEIGHT)}, {}, 0.8),
-            Keyframe({"right": grip_pose(start, out, CARRY_HEIGHT)}, {}, 1.5),
-            Keyframe({"right": grip_pose(start, out, 0.005)}, {}, 0.6, d_safe=0.0),
-            Keyframe({"right": grip_pose(target, out, 0.005)}, {}, 1.5, d_safe=0.0),
-            Keyframe({}, {"right": OPEN}, 0.4, d_safe=0.0),
-            Keyframe({"right": grip_pose(target, out, 0.10)}, {}, 0.6),
-            Keyframe({"right": READY["right"]}, {}, 1.0),
-        ]
-
-    def _cover(self, rope: np.ndarray) -> list[Keyframe]:
-        loop = Loop(rope)
-        end = point_at(rope, S_END)
-        if loop.contains(end)[0]:
-            raise ValueError("the rope's end already lies inside the loop: nothing to cover")
-        s_q, q = loop.nearest_strand_point(end, clear=END_CLEAR)
-        out = end - q
-        out[2] = 0.0
-        d = float(np.linalg.norm(out))
-        out /= d
-        _, _, n_q = frame_at(rope, s_q)
-        cover = q + (d + COVER_BEYOND) * out
-        return [
-            *pick("left", q, n_q, reach=1.5, gap=NARROW),
-            Keyframe({"left": grip_pose(q, n_q, COVER_LIFT)}, {}, 1.0),
-            Keyframe({"left": grip_pose(cover, n_q, COVER_LIFT)}, {}, 1.0),
-            Keyframe({"left": grip_pose(cover, n_q, 0.01)}, {}, 1.5, d_safe=0.0),
-            Keyframe({}, {"left": OPEN}, 0.4, d_safe=0.0),
-            Keyframe({"left": grip_pose(cover, n_q, 0.10)}, {}, 0.6),
-            Keyframe(dict(READY), {}, 1.5),
-        ]
+        return [make_loop, place_end, cover][k](rope)
 
 
 class Loop:
@@ -194,11 +205,12 @@ class Loop:
         a = arc_lengths(self.rope)
         return np.where((a > self.c.s_lo + clear) & (a < self.c.s_hi - clear))[0]
 
-    def side_point(self) -> tuple[np.ndarray, np.ndarray]:
-        """(point, unit outward direction) of the loop's vertex farthest toward the robot's right
-        (the side away from the standing part, where the tail's end is brought)."""
+    def side_point(self, side: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(point, unit outward direction) of the loop's vertex farthest in the horizontal
+        direction ``side`` rad from the robot's right toward the far side (0: the robot's right,
+        the side away from the standing part, where the tail's end is brought)."""
         idx = self._inner()
-        i = idx[np.argmin(self.rope[idx, 1])]
+        i = idx[np.argmax(self.rope[idx] @ np.array([np.sin(side), -np.cos(side), 0.0]))]
         out = self.rope[i] - self.centroid
         out[2] = 0.0
         return self.rope[i].copy(), out / np.linalg.norm(out)
