@@ -23,6 +23,7 @@ from policies.lfd import TrajectoryTransferAgent
 #: The shipped demonstration file of each task.
 DEMO_FILES = {
     "OverhandKnot-v0": "overhand.h5",
+    "FigureEightKnot-v0": "figure_eight.h5",
 }
 
 

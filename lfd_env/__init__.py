@@ -23,6 +23,7 @@ __version__ = "0.1.0"
 #: Task id -> (entry point, max_episode_steps at 10 Hz). Only tasks that work end to end.
 TASKS: dict[str, tuple[str, int]] = {
     "OverhandKnot-v0": ("lfd_env.tasks.knots:OverhandKnotEnv", 600),
+    "FigureEightKnot-v0": ("lfd_env.tasks.knots:FigureEightKnotEnv", 700),
 }
 
 

@@ -95,3 +95,9 @@ class OverhandKnotEnv(KnotEnv):
     __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "an overhand knot (``3_1``)").replace(
         "TARGET_KNOT", '"3_1"')
     TARGET_KNOT = "3_1"
+
+
+class FigureEightKnotEnv(KnotEnv):
+    __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "a figure-eight knot (``4_1``)").replace(
+        "TARGET_KNOT", '"4_1"')
+    TARGET_KNOT = "4_1"

@@ -23,6 +23,7 @@ from lfd_env.demos.recorder import record_episode, replay
 #: The scripted demonstrator of each task.
 DEMONSTRATORS = {
     "OverhandKnot-v0": "policies.scripted.overhand:OverhandDemonstrator",
+    "FigureEightKnot-v0": "policies.scripted.figure_eight:FigureEightDemonstrator",
 }
 
 
