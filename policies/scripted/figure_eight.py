@@ -60,7 +60,7 @@ def turned_pose(p: np.ndarray, across: np.ndarray, turn: float = 0.0, height: fl
 def twist(rope: np.ndarray) -> list[Keyframe]:
     """Segment ``twist``: lift the loop's apex, turn it half a turn, lay it back farther out."""
     loop = Loop(rope)
-    idx = loop._inner()
+    idx = loop.inner_vertices()
     i = idx[int(np.argmax(np.linalg.norm(rope[idx, :2] - loop.c.point[:2], axis=1)))]
     p, _, n = frame_at(rope, float(arc_lengths(rope)[i]))
     if n[0] < 0:  # pads opening away from the robot: the turn starts from a comfortable wrist

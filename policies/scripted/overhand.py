@@ -198,10 +198,11 @@ class Loop:
     def __init__(self, rope: np.ndarray) -> None:
         self.rope = rope
         self.c = first_loop(rope)
-        self.polygon = np.vstack([self.c.point[:2], rope[self._inner(), :2]])
+        self.polygon = np.vstack([self.c.point[:2], rope[self.inner_vertices(), :2]])
         self.centroid = np.array([*self.polygon.mean(axis=0), self.c.point[2]])
 
-    def _inner(self, clear: float = 0.0) -> np.ndarray:
+    def inner_vertices(self, clear: float = 0.0) -> np.ndarray:
+        """Indices of the rope vertices on the loop, at least ``clear`` along the rope from its crossing."""
         a = arc_lengths(self.rope)
         return np.where((a > self.c.s_lo + clear) & (a < self.c.s_hi - clear))[0]
 
@@ -209,7 +210,7 @@ class Loop:
         """(point, unit outward direction) of the loop's vertex farthest in the horizontal
         direction ``side`` rad from the robot's right toward the far side (0: the robot's right,
         the side away from the standing part, where the tail's end is brought)."""
-        idx = self._inner()
+        idx = self.inner_vertices()
         i = idx[np.argmax(self.rope[idx] @ np.array([np.sin(side), -np.cos(side), 0.0]))]
         out = self.rope[i] - self.centroid
         out[2] = 0.0
@@ -218,7 +219,7 @@ class Loop:
     def nearest_strand_point(self, p: np.ndarray, clear: float = 0.0) -> tuple[float, np.ndarray]:
         """(arc length, point) of the loop vertex nearest ``p`` seen from above, at least ``clear``
         along the rope from the crossing."""
-        idx = self._inner(clear)
+        idx = self.inner_vertices(clear)
         i = idx[np.argmin(np.linalg.norm(self.rope[idx, :2] - np.asarray(p)[:2], axis=1))]
         return float(arc_lengths(self.rope)[i]), self.rope[i].copy()
 
