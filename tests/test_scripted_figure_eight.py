@@ -7,9 +7,11 @@ import pytest
 import lfd_env  # noqa: F401  (registers the tasks)
 import policies
 from policies.scripted.figure_eight import FigureEightDemonstrator, turned_pose
+from lfd_env.camera import CameraParams
 from policies.scripted.rope_features import crossings
 
 TASK = "FigureEightKnot-v0"
+SMALL = CameraParams(160, 120)  # the demonstrator reads the rope state; a small camera is faster
 
 
 def _run(env, pol, obs, segments: int):
@@ -41,7 +43,7 @@ def test_loads_through_policies_make_and_is_privileged():
 
 
 def test_twist_adds_a_crossing_with_the_standing_side_on_top():
-    env = gym.make(TASK, obs_mode="state").unwrapped
+    env = gym.make(TASK, obs_mode="state", camera=SMALL).unwrapped
     obs, _ = env.reset(seed=0)
     pol = FigureEightDemonstrator(env)
     obs, info = _run(env, pol, obs, segments=2)
@@ -56,7 +58,7 @@ def test_ties_the_knot_from_most_varied_layouts():
     """Three seeded layouts (the closing note of issue 7 reports 20): at least two tied, released."""
     tied = []
     for seed in (1, 3, 4):
-        env = gym.make(TASK, obs_mode="state").unwrapped
+        env = gym.make(TASK, obs_mode="state", camera=SMALL).unwrapped
         obs, _ = env.reset(seed=seed)
         pol = FigureEightDemonstrator(env)
         obs, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
