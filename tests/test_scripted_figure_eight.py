@@ -3,27 +3,16 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from segments import run_segments
 
 import lfd_env  # noqa: F401  (registers the tasks)
 import policies
-from policies.scripted.figure_eight import FigureEightDemonstrator, turned_pose
 from lfd_env.camera import CameraParams
+from policies.scripted.figure_eight import FigureEightDemonstrator, turned_pose
 from policies.scripted.rope_features import crossings
 
 TASK = "FigureEightKnot-v0"
 SMALL = CameraParams(160, 120)  # the demonstrator reads the rope state; a small camera is faster
-
-
-def _run(env, pol, obs, segments: int):
-    """Step ``pol`` until it has finished ``segments`` segments (or all); returns the last info."""
-    info = {}
-    while not pol.done:
-        a = pol.act(obs)
-        if pol.done or pol.segment >= segments:
-            break
-        obs, _, _, trunc, info = env.step(a)
-        assert not trunc, info.get("physics_error")
-    return obs, info
 
 
 def test_turned_pose_turns_the_pads_about_the_vertical():
@@ -46,7 +35,7 @@ def test_twist_adds_a_crossing_with_the_standing_side_on_top():
     env = gym.make(TASK, obs_mode="state", camera=SMALL).unwrapped
     obs, _ = env.reset(seed=0)
     pol = FigureEightDemonstrator(env)
-    obs, info = _run(env, pol, obs, segments=2)
+    obs, info = run_segments(env, pol, obs, segments=2)
     cs = crossings(env.physics.rope_vertices())
     # along the rope from the tail's end: the loop's crossing (tail over), then the twist's
     # (the strand nearer the tail's end under)
@@ -61,6 +50,6 @@ def test_ties_the_knot_from_most_varied_layouts():
         env = gym.make(TASK, obs_mode="state", camera=SMALL).unwrapped
         obs, _ = env.reset(seed=seed)
         pol = FigureEightDemonstrator(env)
-        obs, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
+        obs, info = run_segments(env, pol, obs, segments=len(pol.SEGMENTS))
         tied.append(bool(info.get("is_success")) and info["knot_type"] == "4_1")
     assert sum(tied) >= 2, tied

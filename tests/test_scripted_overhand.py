@@ -3,23 +3,12 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from segments import run_segments
 
 import lfd_env  # noqa: F401  (registers the tasks)
 import policies
 from policies.scripted.overhand import Loop, OverhandDemonstrator
 from policies.scripted.rope_features import crossings, polygon_contains
-
-
-def _run(env, pol, obs, segments: int):
-    """Step ``pol`` until it has finished ``segments`` segments (or all); returns the last info."""
-    info = {}
-    while not pol.done:
-        a = pol.act(obs)
-        if pol.done or pol.segment >= segments:
-            break
-        obs, _, _, trunc, info = env.step(a)
-        assert not trunc, info.get("physics_error")
-    return obs, info
 
 
 def test_crossings_and_polygon():
@@ -46,7 +35,7 @@ def test_loop_segment_makes_one_crossing_tail_over(seed):
     env = gym.make("OverhandKnot-v0", obs_mode="state").unwrapped
     obs, _ = env.reset(seed=seed)
     pol = OverhandDemonstrator(env)
-    obs, info = _run(env, pol, obs, segments=1)
+    obs, info = run_segments(env, pol, obs, segments=1)
     rope = env.physics.rope_vertices()
     cs = crossings(rope)
     assert len(cs) == 1, [(c.s_lo, c.s_hi) for c in cs]
@@ -63,6 +52,6 @@ def test_ties_the_knot_from_most_varied_layouts():
         env = gym.make("OverhandKnot-v0", obs_mode="state").unwrapped
         obs, _ = env.reset(seed=seed)
         pol = OverhandDemonstrator(env)
-        obs, info = _run(env, pol, obs, segments=len(pol.SEGMENTS))
+        obs, info = run_segments(env, pol, obs, segments=len(pol.SEGMENTS))
         tied.append(bool(info.get("is_success")))
     assert sum(tied) >= 2, tied
