@@ -83,3 +83,65 @@ def test_layouts_read_the_same_from_either_end():
     for cps in (overhand(), figure_eight_by_hand(), figure_eight_thread(), figure_eight_twist()):
         r = layered_rope(cps)
         assert knot_type(r, lift=UP) == knot_type(r[::-1].copy(), lift=UP)
+
+
+def double_overhand_wrap(first: int = 1, second: int = 1, third: int = 1, swap: bool = False) -> list:
+    """The double overhand as the overhand's clasp wound twice round the loop's right strand.
+
+    From the standing end: the loop, the tail round the near side, then across the strand three
+    times going up it (``first``, ``second``, ``third``: +1 the strand on top, -1 the tail), the
+    end inside the loop. ``swap``: the tail takes the last two places along the strand in the
+    other order (v 0.62 before 0.56)."""
+    a, b, c = 2 * first, -2 * second, 2 * third  # the strand's layer at its 1st, 2nd, 3rd crossing
+    loop = [(-0.6, 0.5, 0), (-0.20, 0.50, 0), (-0.10, 0.47, 0), (0.05, 0.45, 0), (0.22, 0.46, 0),
+            (0.23, 0.50, a), (0.23, 0.56, c if swap else b), (0.23, 0.62, b if swap else c),
+            (0.22, 0.66, 0), (-0.05, 0.66, 0), (-0.10, 0.55, 0), (-0.10, 0.47, 1), (-0.10, 0.38, 0), (0.32, 0.38, 0)]
+    if swap:
+        return loop + [(0.32, 0.50, 0), (0.23, 0.50, -a), (0.14, 0.50, 0), (0.14, 0.62, 0), (0.23, 0.62, -b),
+                       (0.32, 0.62, 0), (0.32, 0.56, 0), (0.23, 0.56, -c), (0.18, 0.56, 0)]
+    return loop + [(0.32, 0.50, 0), (0.23, 0.50, -a), (0.16, 0.50, 0), (0.16, 0.56, 0), (0.23, 0.56, -b),
+                   (0.32, 0.56, 0), (0.32, 0.62, 0), (0.23, 0.62, -c), (0.16, 0.62, 0)]
+
+
+def coil(under: tuple[bool, bool], r1: float = 0.06, r2: float = 0.11) -> np.ndarray:
+    """A rope laid in two turns spiralling out from the standing part, each laid over the one
+    before, then its end taken from outside straight in to the middle, passing under (True) or
+    over (False) the inner and the outer turn: the double overhand when under both."""
+    cps_xy, z, turn = [(u, 0.5 - r1) for u in np.linspace(-0.6, 0.0, 30)], [0.0] * 30, [0] * 30
+    for k in range(161):
+        a, r = -np.pi / 2 + 4 * np.pi * k / 160, r1 + (r2 - r1) * k / 160
+        cps_xy.append((r * np.cos(a), 0.5 + r * np.sin(a)))
+        z.append(1 + 4 * k / 160)
+        turn.append(1 if k <= 80 else 2)
+    spiral = np.array(cps_xy)
+    ring = r2 + 0.03
+    tail = [np.array([ring * np.cos(a), 0.5 + ring * np.sin(a)]) for a in np.linspace(-np.pi / 2, 0.3, 20)[1:]]
+    into = [tail[-1] + t * (np.array([0.0, 0.5]) - tail[-1]) for t in np.linspace(0, 1, 80)[1:]]
+    for p in tail + into:
+        d = np.linalg.norm(spiral - p, axis=1)
+        k = int(np.argmin(d))
+        crosses = p is not tail and d[k] < 0.012 and turn[k] > 0
+        z.append((-1 if under[turn[k] - 1] else 8) if crosses else 6)
+        cps_xy.append(tuple(p))
+    p = np.asarray(cps_xy)
+    return np.column_stack([p[:, 1], -p[:, 0], TABLE + LAYER * np.asarray(z)])
+
+
+@pytest.mark.parametrize("kw, expected", [
+    ({}, "5_1"),  # under, over, under, each farther up the strand
+    ({"swap": True}, "5_2"),  # the last tuck between the first two along the strand: three twists
+    ({"second": -1}, "3_1"),  # the strand on top at every crossing: one turn undoes
+    ({"third": -1}, "3_1"),  # no last cover: the wound end slides back out to an overhand
+])
+def test_double_overhand_wrap(kw, expected):
+    assert knot_type(layered_rope(double_overhand_wrap(**kw)), lift=UP) == expected
+
+
+@pytest.mark.parametrize("under, expected", [
+    ((True, True), "5_1"),
+    ((False, True), "3_1"),  # under the outer turn only: an overhand with a spare turn
+    ((True, False), "5_2"),
+    ((False, False), "unknot"),
+])
+def test_coil_tucked_under_both_turns(under, expected):
+    assert knot_type(coil(under), lift=UP) == expected
