@@ -120,11 +120,10 @@ def coil(under: tuple[bool, bool], r1: float = 0.06, r2: float = 0.11) -> np.nda
     for p in tail + into:
         d = np.linalg.norm(spiral - p, axis=1)
         k = int(np.argmin(d))
-        crosses = p is not tail and d[k] < 0.012 and turn[k] > 0
+        crosses = d[k] < 0.012 and turn[k] > 0
         z.append((-1 if under[turn[k] - 1] else 8) if crosses else 6)
         cps_xy.append(tuple(p))
-    p = np.asarray(cps_xy)
-    return np.column_stack([p[:, 1], -p[:, 0], TABLE + LAYER * np.asarray(z)])
+    return layered_rope([(u, v, h) for (u, v), h in zip(cps_xy, z)], per_edge=1)
 
 
 @pytest.mark.parametrize("kw, expected", [

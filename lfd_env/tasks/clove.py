@@ -160,10 +160,7 @@ class CloveHitchEnv(KnotEnv):
         pts = wave_layout(spec.rope.length, spec.rope.vertices, centre_x=self.POLE.x - gap,
                           amplitude=rng.uniform(0.03, 0.05), periods=1.0, phase=rng.uniform(-0.2, 0.2),
                           yaw=np.deg2rad(rng.uniform(-5, 5)), offset=(0.0, rng.uniform(-0.01, 0.01)), z=z)
-        base = self.physics.base_pose()
-        world = pts.copy()
-        world[:, :2] = pts[:, :2] @ base[:2, :2].T + base[:2, 3]
-        self.physics.set_rope_vertices(world)
+        self._place_rope(pts)
 
     def _evaluate(self) -> dict[str, Any]:
         rope = self.physics.rope_vertices()

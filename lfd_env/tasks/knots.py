@@ -79,7 +79,11 @@ class KnotEnv(LfdEnv):
         pts = wave_layout(spec.rope.length, spec.rope.vertices, centre_x=0.57,
                           amplitude=rng.uniform(0.10, 0.13), periods=1.0, phase=rng.uniform(-0.2, 0.2),
                           yaw=np.deg2rad(rng.uniform(-5, 5)), offset=tuple(rng.uniform(-0.02, 0.02, size=2)), z=z)
-        # layout is in the base frame; the base sits at the world origin (raised 0.051 m)
+        self._place_rope(pts)
+
+    def _place_rope(self, pts: np.ndarray) -> None:
+        """Lay the rope at ``pts`` (n, 3): xy in the base frame, z in the world (the base sits at
+        the world origin, raised 0.051 m)."""
         base = self.physics.base_pose()
         world = pts.copy()
         world[:, :2] = pts[:, :2] @ base[:2, :2].T + base[:2, 3]
