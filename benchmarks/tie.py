@@ -24,6 +24,7 @@ from policies.lfd import TrajectoryTransferAgent
 DEMO_FILES = {
     "OverhandKnot-v0": "overhand.h5",
     "FigureEightKnot-v0": "figure_eight.h5",
+    "CloveHitch-v0": "clove_hitch.h5",
 }
 
 

@@ -1,4 +1,4 @@
-"""The clove hitch prototype environment (not registered yet): pole, layouts, success check, API."""
+"""The clove hitch environment: pole, layouts, success check (its Gymnasium API: tests/test_env_api.py)."""
 
 import mujoco
 import numpy as np
@@ -177,36 +177,3 @@ def test_trajectory_optimiser_keeps_the_arms_off_the_pole():
     assert res.report.status != "ok" or res.report.min_distance > 0.0
     assert res.report.min_distance > -0.005, res.report.closest_pair
     env.close()
-
-
-def test_gymnasium_env_checker():
-    from gymnasium.utils.env_checker import check_env
-
-    env = make()
-    check_env(env, skip_render_check=True)
-    env.close()
-
-
-def test_same_seed_same_actions_bit_identical_and_state_round_trip():
-    runs = []
-    for _ in range(2):
-        env = make(obs_mode="state")
-        obs, _ = env.reset(seed=7)
-        act_rng = np.random.default_rng(3)
-        seq = [obs]
-        for _ in range(20):
-            a = np.clip(hold(env) + act_rng.normal(0, 0.02, 16), -1, 1)
-            seq.append(env.step(a.astype(np.float32))[0])
-        runs.append(seq)
-        s = env.get_state()
-        cont1 = [env.step(hold(env))[0] for _ in range(3)]
-        env.reset(seed=99)
-        env.set_state(s)
-        assert np.array_equal(env.get_state(), s)
-        cont2 = [env.step(hold(env))[0] for _ in range(3)]
-        for o1, o2 in zip(cont1, cont2):
-            assert np.array_equal(o1["rope"], o2["rope"]) and np.array_equal(o1["robot"], o2["robot"])
-        env.close()
-    for a, b in zip(*runs):
-        for k in a:
-            assert np.array_equal(a[k], b[k]), k

@@ -1,7 +1,6 @@
-"""The clove hitch task (prototype): a rope on the table and a short vertical pole fixed to it.
+"""The clove hitch task ``CloveHitch-v0``: a rope on the table and a short vertical pole fixed to it.
 
-Not registered with Gymnasium yet (a task id is registered only once its demonstrator ties the
-hitch reliably, see issue #7). Make it directly: ``CloveHitchEnv(obs_mode="state")``.
+The scripted demonstrator is :class:`policies.scripted.clove_hitch.CloveHitchDemonstrator`.
 
 :func:`ideal_clove_hitch` lays out a tight clove hitch round the pole analytically (two wraps
 stacked on the pole, the rider crossing both ends on the outside): a reference configuration for
@@ -119,17 +118,32 @@ class CloveHitchEnv(KnotEnv):
     """A rope lying on the table just in front of a short vertical pole, to be tied in a clove
     hitch round it.
 
-    Same robot, rope, observations, actions and episode end as
-    :class:`lfd_env.tasks.knots.KnotEnv`. The pole (4 cm thick, 10 cm tall, :class:`PoleParams`)
-    stands on the table 64 cm in front of the robot's base on its centre line, in the head
-    camera's view; it collides with the rope and the robot. It is not in the point cloud (only
-    the rope is). The rope lies across the table in a gentle wave, its middle 4.5-5.5 cm from
-    the pole's axis on the robot's side (amplitude 3-5 cm, phase, yaw +-5 deg and a sideways
-    offset of +-1 cm from the seed).
+    ## Description
+    The robot, rope and camera of :class:`lfd_env.tasks.knots.KnotEnv`, with a pole (4 cm thick,
+    10 cm tall, :class:`PoleParams`) standing on the table 64 cm in front of the robot's base on
+    its centre line, in the head camera's view. The pole collides with the rope and the robot;
+    it is not in the point cloud (only the rope is).
 
-    Success: :func:`lfd_env.topology.is_clove_hitch` of the rope round the pole
-    (:attr:`pole`), with neither gripper holding the rope. ``info["clove_hitch"]`` reports the
-    hitch test on every step and ``info["knot_type"]`` the rope's knot type with the ends lifted.
+{spaces}    ## Rewards
+    Sparse: 1.0 on the step the hitch is tied, else 0.
+
+    ## Starting State and Randomisation
+    The rope lies across the table in a gentle wave, its middle 4.5-5.5 cm from the pole's axis
+    on the robot's side (amplitude 3-5 cm, phase, yaw +-5 deg and a sideways offset of +-1 cm from
+    the seed); the arms start raised to the sides. ``reset(options=...)`` restores states and
+    perturbs the rope as in the knot tasks.
+
+    ## Success
+    :func:`lfd_env.topology.is_clove_hitch` of the rope round the pole (:attr:`pole`), with
+    neither gripper holding the rope. ``info["clove_hitch"]`` reports the hitch test on every
+    step and ``info["knot_type"]`` the rope's knot type with the ends lifted.
+
+    ## Episode End
+    Terminates on success; truncated by the time limit or by a physics error
+    (``info["physics_error"]``).
+
+    ## Version History
+    v0: initial release.
     """
 
     POLE = PoleParams()
@@ -167,3 +181,12 @@ class CloveHitchEnv(KnotEnv):
         hitch = is_clove_hitch(rope, self.pole)
         released = self.grasper is None or all(v is None for v in self.grasper.held.values())
         return {"success": hitch and released, "clove_hitch": hitch, "knot_type": knot_type(rope, lift=UP)}
+
+
+def _knot_env_section(start: str, end: str) -> str:
+    doc = KnotEnv.__doc__ or ""
+    return doc[doc.index(start):doc.index(end)]
+
+
+CloveHitchEnv.__doc__ = (CloveHitchEnv.__doc__ or "").replace(
+    "{spaces}", _knot_env_section("    ## Action Space", "    ## Rewards"))
