@@ -5,7 +5,7 @@ The gripper picks the rope near one end, carries it low round the pole on an inw
 pole) and lays the end down outside, then drags it a few centimetres farther out along the
 table. That last pull takes up the slack: without it the rope springs back into a kink or a
 wide loop beside the pole instead of lying round it.
-Measured on the clove-hitch scene's seeds (tests/test_pole_wrap.py): the strand from the rope's
+Measured on the clove-hitch scene's seeds 0-9 (tests/test_pole_wrap.py runs 0 and 3): the strand from the rope's
 middle to the end winds once round the pole's axis and crosses over the middle in front.
 
 The spiral's keyframes keep one pad direction (``across``) all the way round: a pad direction
