@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import multiprocessing as mp
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,9 @@ PAPER_TABLE = {
 }
 PAPER_TRIALS = 5
 SWEEP = (0.0, 0.01, 0.03, 0.05, 0.10, 0.15)
-FAILURE_CAUSES = ("physics_error", "trajopt_failure", "missed_grasp", "wrong_or_no_knot")
+#: In the order :func:`classify` tests them. ``object_lost``: the rope left the head camera's view
+#: (dragged off the table) and the agent could not go on.
+FAILURE_CAUSES = ("physics_error", "trajopt_failure", "object_lost", "missed_grasp", "wrong_or_no_knot")
 _TRAJOPT_FAIL_POS = 0.02  # m: a segment whose optimised poses miss the warped ones by more failed
 
 
@@ -60,6 +63,8 @@ def classify(result: dict[str, Any]) -> str | None:
     for d in result.get("decisions", []):
         if not d["done"] and (d["trajopt_status"] == "collision" or d["max_pos_error"] > _TRAJOPT_FAIL_POS):
             return "trajopt_failure"
+    if result.get("object_lost"):
+        return "object_lost"
     if result.get("missed_grasps", 0) > 0:
         return "missed_grasp"
     return "wrong_or_no_knot"
@@ -134,14 +139,19 @@ def summarise(results: list[dict[str, Any]], tasks: list[str], distances: list[f
 
 
 def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: list[float], trials: int,
-                 seed: int, out: Path) -> None:
-    """Write perturbation.json, perturbation.md and perturbation.png under ``out``."""
-    header = meta.header()
+                 seed: int, out: Path, header: dict[str, Any] | None = None, notes: Sequence[str] = ()) -> None:
+    """Write perturbation.json, perturbation.md and perturbation.png under ``out``.
+
+    ``header``: the run's metadata (default: this process's, :func:`benchmarks.meta.header`);
+    ``notes``: paragraphs stating what was changed since, for tables rebuilt from stored trials.
+    """
+    header = header or meta.header()
     rows = summarise(results, tasks, distances)
-    meta.write_json(out / "perturbation.json", {"meta": header, "trials_per_cell": trials, "base_seed": seed,
-                                               "cells": rows, "trials": sorted(
+    meta.write_json(out / "perturbation.json", {"meta": header, "notes": list(notes), "trials_per_cell": trials,
+                                               "base_seed": seed, "cells": rows, "trials": sorted(
                                                    results, key=lambda r: (r["task"], r["perturb"], r["trial"]))})
     lines = ["# Perturbation benchmark (the paper's Table 1)", "", meta.header_markdown(header), "",
+             *[line for n in notes for line in (n, "")],
              f"Trials per cell: {trials} (the paper: {PAPER_TRIALS}); base seed {seed}; agent: "
              "policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped demonstration.", "",
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures |",

@@ -18,7 +18,7 @@ import numpy as np
 import lfd_env
 from lfd_env.demos import load_demos
 from lfd_env.paths import asset_path
-from policies.lfd import TrajectoryTransferAgent
+from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
 
 #: The shipped demonstration file of each task.
 DEMO_FILES = {
@@ -45,7 +45,10 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     """One episode of the agent from demo ``demo``'s start state perturbed by ``perturb`` m.
 
     Returns:
-        A dict: success, knot_type, steps, decisions, physics_error, seconds, frames (if asked).
+        A dict: success, knot_type, steps, decisions, physics_error, object_lost (the agent's
+        message when the rope left the head camera's view and the episode ended there, else None),
+        rope_off_table (fraction of rope vertices below the table top at the end), seconds,
+        frames (if asked).
     """
     lib = load_demos(demos, task)
     env = gym.make(task, disable_env_checker=True).unwrapped
@@ -64,8 +67,13 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
         grab()
     steps = 0
     misses = 0
+    lost = None
     for steps in range(1, max_steps + 1):
-        action = agent.act(obs)
+        try:
+            action = agent.act(obs)
+        except ObjectOutOfView as e:  # the rope left the view: the agent cannot go on
+            lost = str(e)  # ``info`` is still the last step's: nothing has moved since
+            break
         if agent.done:
             break
         obs, _, _, truncated, info = env.step(action)
@@ -78,10 +86,16 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
         grab()
     out = {"task": task, "seed": seed, "perturb": perturb, "mode": mode, "success": bool(info["is_success"]),
            "knot_type": info.get("knot_type"), "steps": steps, "physics_error": info.get("physics_error"),
-           "missed_grasps": misses,
+           "missed_grasps": misses, "object_lost": lost, "rope_off_table": rope_off_table(env),
            "decisions": agent.decisions(), "seconds": time.perf_counter() - t0, "frames": frames}
     env.close()
     return out
+
+
+def rope_off_table(env: Any) -> float:
+    """Fraction of the rope's vertices more than 2 cm below the table top (fallen off it)."""
+    z = env.physics.rope_vertices("world")[:, 2]
+    return float(np.mean(z < env.spec_scene.table.height - 0.02))
 
 
 def main(args: argparse.Namespace) -> int:
@@ -111,6 +125,9 @@ def main(args: argparse.Namespace) -> int:
         imageio.imwrite(out / f"{stem}_{name}.png", frames[idx])
     (out / f"{stem}.json").write_text(json.dumps(res, indent=2) + "\n")
     verdict = "TIED" if res["success"] else "NOT tied"
+    if res["object_lost"]:
+        print(f"  the episode ended early: {res['object_lost']} ({100 * res['rope_off_table']:.0f} % of the "
+              "rope below the table top)")
     print(f"result: knot {verdict} (knot type {res['knot_type']}, {res['steps']} steps, "
           f"{res['seconds']:.0f} s){'; physics error ' + res['physics_error'] if res['physics_error'] else ''}")
     print(f"video: {video}\npictures: {out / (stem + '_before.png')}, _during.png, _after.png")

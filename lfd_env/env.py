@@ -49,6 +49,7 @@ class LfdEnv(gym.Env):
     SUPPORTED_OBS_MODES = ("pointcloud", "state")
     SUPPORTED_CONTROL_MODES = control.CONTROL_MODES
     SETTLE_TIME = 0.6  # s of simulation after laying out or perturbing objects
+    PERTURB_ATTEMPTS = 10  # perturbations drawn before giving up (one that pushes rope through the table is redrawn)
 
     def __init__(self, *, obs_mode: str = "pointcloud", control_mode: str = "pd_joint_pos",
                  render_mode: str | None = None, obs_points: int = 1024, control_hz: float = 10.0,
@@ -280,9 +281,20 @@ class LfdEnv(gym.Env):
             raise ValueError(f"unknown perturb key(s) {unknown}; known: {list(PERTURB_KEYS)}")
         if not self.physics.has_rope:
             raise ValueError(f"{type(self).__name__} has no rope to perturb")
-        perturb.drag(self.physics, float(spec.get("distance", 0.03)), int(spec.get("points", 5)),
-                     self.np_random, self._physics_step_held)
-        self._settle()
+        distance, points = float(spec.get("distance", 0.03)), int(spec.get("points", 5))
+        start = self.get_state()
+        floor = self.spec_scene.table.height  # a vertex centre below the table top is inside it
+        for _ in range(self.PERTURB_ATTEMPTS):
+            try:
+                perturb.drag(self.physics, distance, points, self.np_random, self._physics_step_held, floor=floor)
+                self._settle()
+                if self.physics.rope_vertices("world")[:, 2].min() >= floor:
+                    return
+            except perturb.ThroughTheTable:
+                pass
+            self.set_state(start)  # new directions from the same generator: still seeded
+        raise RuntimeError(f"every one of {self.PERTURB_ATTEMPTS} perturbations by {distance} m pushed the rope "
+                           "through the table")
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)

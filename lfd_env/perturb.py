@@ -2,9 +2,13 @@
 
 The chosen vertices are dragged one after another, as a person would: each is held by a
 ``connect`` constraint to a mocap body that moves in a straight line by ``distance`` in a
-random horizontal direction, then released; the rope settles at the end. The drag is physical,
-so strands never pass through each other. (Dragging all points at once pulls the rope taut
-between handles that move apart, and it springs back when released.)
+random horizontal direction, then released; the rope settles at the end. (Dragging all points at
+once pulls the rope taut between handles that move apart, and it springs back when released.)
+
+The handle holds its point at the point's starting height. When a dragged point runs into another
+strand, the stiff handle can force rope down through the table top (seen at 10 and 15 cm: the rope
+then falls to the floor). :func:`drag` with a ``floor`` detects this and raises
+:class:`ThroughTheTable`; the environment then restores the rope and draws new directions.
 """
 
 from __future__ import annotations
@@ -33,8 +37,12 @@ def perturbation_indices(n_vertices: int, points: int) -> np.ndarray:
     return np.round(np.linspace(0, n_vertices - 1, points)).astype(int)
 
 
+class ThroughTheTable(RuntimeError):
+    """A drag pushed a rope vertex below the floor height given to :func:`drag`."""
+
+
 def drag(physics: Physics, distance: float, points: int, rng: np.random.Generator,
-         step: "callable") -> np.ndarray:
+         step: "callable", floor: float | None = None) -> np.ndarray:
     """Drag ``points`` evenly spaced rope vertices by ``distance`` (m) in random horizontal directions.
 
     Args:
@@ -43,6 +51,9 @@ def drag(physics: Physics, distance: float, points: int, rng: np.random.Generato
         points: how many points (at most :data:`MAX_POINTS`).
         rng: the environment's random generator (directions come from it).
         step: callable advancing the simulation by one physics step (robot servos held).
+        floor: if given (world z, m), a drag that takes any rope vertex's centre below it raises
+            :class:`ThroughTheTable` (the handles are released first). Checking only reads the
+            state: a drag that stays above it runs exactly as without the check.
 
     Returns:
         The (points, 2) horizontal displacements applied.
@@ -66,6 +77,12 @@ def drag(physics: Physics, distance: float, points: int, rng: np.random.Generato
             s = s * s * (3 - 2 * s)  # smooth start and stop
             d.mocap_pos[mocap, :2] = start[:2] + s * disp[k]
             step()
+            if floor is not None:
+                z = d.xpos[physics.rope_bodies, 2]
+                if z.min() < floor:
+                    release_vertices(physics)
+                    raise ThroughTheTable(f"dragging rope vertex {idx[k]} by {distance} m took vertex "
+                                          f"{int(np.argmin(z))} to z {z.min():.3f} m, below {floor:.3f} m")
         release_vertices(physics)
     return disp
 

@@ -8,7 +8,7 @@ from rigid import move_rope_rigidly
 import policies
 from lfd_env.demos import DemoLibrary, load_demos, save_demos
 from lfd_env.demos.recorder import record_episode
-from policies.lfd import TrajectoryTransferAgent
+from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
 
 
 @pytest.fixture(scope="module")
@@ -103,5 +103,5 @@ def test_an_empty_view_is_a_clear_error(grasp_lift):
     obs, _ = env.reset(seed=0, options={"state": lib.demos[0].segments[0].state})
     agent = TrajectoryTransferAgent(env, lib)
     seen = dict(obs, points=np.repeat(obs["points"][:1], len(obs["points"]), axis=0))  # one pixel of rope
-    with pytest.raises(ValueError, match="out of the head camera's view"):
+    with pytest.raises(ObjectOutOfView, match="out of the head camera's view"):
         agent.act(seen)

@@ -181,6 +181,52 @@ def test_perturbation_moves_the_rope_by_about_the_distance():
     env.close()
 
 
+def _overhand_demo_start():
+    from benchmarks.tie import shipped_demos
+    from lfd_env.demos import load_demos
+
+    return load_demos(shipped_demos("OverhandKnot-v0"), "OverhandKnot-v0").demos[0].segments[0].state
+
+
+def test_a_perturbation_that_pushes_rope_through_the_table_is_drawn_again(monkeypatch):
+    """Seed 545203831 at 15 cm (a trial of the committed sweep): its first directions drag the
+    middle into the rope and force strands down through the table top; the env draws again."""
+    from lfd_env import perturb
+
+    outcomes = []
+    drag = perturb.drag
+
+    def watched(*a, **k):
+        try:
+            out = drag(*a, **k)
+        except perturb.ThroughTheTable:
+            outcomes.append("through")
+            raise
+        outcomes.append("ok")
+        return out
+
+    monkeypatch.setattr(perturb, "drag", watched)
+    env = make("OverhandKnot-v0", obs_points=64)
+    env.reset(seed=545203831, options={"state": _overhand_demo_start(), "perturb": {"distance": 0.15, "points": 5}})
+    assert outcomes[0] == "through" and outcomes[-1] == "ok", outcomes
+    assert env.physics.rope_vertices("world")[:, 2].min() >= env.spec_scene.table.height
+    env.close()
+
+
+def test_a_perturbation_that_always_goes_through_the_table_is_a_clear_error(monkeypatch):
+    from lfd_env import perturb
+
+    def through(*a, **k):
+        raise perturb.ThroughTheTable("test")
+
+    env = make("OverhandKnot-v0", obs_points=64)
+    env.reset(seed=0)
+    monkeypatch.setattr(perturb, "drag", through)
+    with pytest.raises(RuntimeError, match="through the table"):
+        env.reset(seed=0, options={"state": env.get_state(), "perturb": {"distance": 0.1}})
+    env.close()
+
+
 def test_physics_blow_up_truncates_with_error():
     env = make("OverhandKnot-v0", obs_points=64)
     obs0, _ = env.reset(seed=0)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from benchmarks.perturbation import classify, summarise, trial_seed, wilson, write_tables
+from benchmarks.perturbation import FAILURE_CAUSES, classify, summarise, trial_seed, wilson, write_tables
 
 
 def test_trial_seeds_are_stable_and_distinct():
@@ -33,6 +33,8 @@ def test_failure_causes():
     assert classify({"success": False, "physics_error": "bad_qacc", "decisions": []}) == "physics_error"
     assert classify({"success": False, "decisions": [_decision("not_converged", 0.05)]}) == "trajopt_failure"
     assert classify({"success": False, "decisions": [_decision()], "missed_grasps": 1}) == "missed_grasp"
+    lost = {"success": False, "decisions": [_decision()], "missed_grasps": 1, "object_lost": "out of view"}
+    assert classify(lost) == "object_lost"
     assert classify({"success": False, "decisions": [_decision()], "missed_grasps": 0}) == "wrong_or_no_knot"
 
 
@@ -49,13 +51,43 @@ def test_tables_show_failures_and_the_paper(tmp_path):
     assert row["failures"] == {"missed_grasp": 2}
 
 
+def test_rebuilt_tables_keep_the_run_header_and_state_the_change(tmp_path):
+    results = [{"task": "OverhandKnot-v0", "perturb": 0.03, "trial": 0, "seed": 0, "success": False,
+                "failure": "object_lost"}]
+    run_header = {"command": "lfd-bench perturbation --trials 1", "date": "2026-01-01T00:00:00+00:00",
+                  "versions": {"python": "3.11"}, "machine": {"cpu": "x", "cores": 2, "system": "y"}}
+    write_tables(results, ["OverhandKnot-v0"], [0.03], 1, 0, tmp_path, header=run_header,
+                 notes=["Trial 0 re-run on 2026-01-02."])
+    md = (tmp_path / "perturbation.md").read_text()
+    assert "2026-01-01T00:00:00" in md and "Trial 0 re-run on 2026-01-02." in md and "object_lost 1" in md
+    data = json.loads((tmp_path / "perturbation.json").read_text())
+    assert data["meta"] == run_header and data["notes"] == ["Trial 0 re-run on 2026-01-02."]
+
+
 def test_smoke_one_task_one_distance_one_trial(tmp_path):
     from benchmarks.perturbation import run
 
     results = run(["OverhandKnot-v0"], [0.03], 1, 0, 1, tmp_path, resume=False)
-    assert len(results) == 1 and results[0]["failure"] in (None, "physics_error", "trajopt_failure",
-                                                            "missed_grasp", "wrong_or_no_knot")
+    assert len(results) == 1 and results[0]["failure"] in (None, *FAILURE_CAUSES)
     assert results[0]["decisions"] and "knot_type" in results[0]
     assert "OverhandKnot-v0 | 3 cm" in (tmp_path / "perturbation.md").read_text()
     again = run(["OverhandKnot-v0"], [0.03], 1, 0, 1, tmp_path, resume=True)  # nothing rerun
     assert again == results
+
+
+def test_an_episode_that_loses_the_rope_ends_as_a_classified_failure(monkeypatch):
+    """The agent stops when the rope leaves the camera's view; the episode reports it, not crashes."""
+    from benchmarks import tie
+    from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
+
+    calls = []
+
+    def act(self, obs):
+        calls.append(1)
+        raise ObjectOutOfView("the object is out of the head camera's view")
+
+    monkeypatch.setattr(TrajectoryTransferAgent, "act", act)
+    res = tie.run_episode("OverhandKnot-v0", tie.shipped_demos("OverhandKnot-v0"), seed=0, perturb=0.0)
+    assert len(calls) == 1 and res["object_lost"].endswith("view") and not res["success"]
+    assert res["rope_off_table"] == 0.0  # the rope still lies on the table here
+    assert classify(res) == "object_lost"

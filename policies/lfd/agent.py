@@ -86,6 +86,11 @@ class SegmentDecision:
 MIN_VOXELS = 10
 
 
+class ObjectOutOfView(ValueError):
+    """The head camera sees too little of the object to register it (it left the camera's view:
+    dragged off the table, say). The episode cannot go on; benchmarks count it as a failure."""
+
+
 class TrajectoryTransferAgent:
     """The paper's trajectory-transfer agent.
 
@@ -183,9 +188,9 @@ class TrajectoryTransferAgent:
         cloud = np.asarray(observation["points"], dtype=float)
         y = voxel_downsample(cloud, s.voxel)
         if len(y) < MIN_VOXELS:
-            raise ValueError(f"the observed point cloud fills only {len(y)} voxels of {s.voxel} m (at least "
-                             f"{MIN_VOXELS} needed to register): the object is out of the head camera's view "
-                             "(off the table?)")
+            raise ObjectOutOfView(f"the observed point cloud fills only {len(y)} voxels of {s.voxel} m (at "
+                                  f"least {MIN_VOXELS} needed to register): the object is out of the head "
+                                  "camera's view (off the table?)")
         if len(self.log) >= (s.max_segments if s.mode == "nearest" else len(self.library.demos[s.demo].segments)):
             self._finish()
             return
@@ -263,4 +268,4 @@ def _knot_steps(gripper: np.ndarray, T: int, n: int) -> np.ndarray:
     return np.unique(np.clip(np.concatenate([base, ev]), 0, T - 1))
 
 
-__all__ = ["AgentSettings", "SegmentDecision", "TrajectoryTransferAgent", "MODES"]
+__all__ = ["AgentSettings", "ObjectOutOfView", "SegmentDecision", "TrajectoryTransferAgent", "MODES"]
