@@ -177,3 +177,31 @@ def test_trajectory_optimiser_keeps_the_arms_off_the_pole():
     assert res.report.status != "ok" or res.report.min_distance > 0.0
     assert res.report.min_distance > -0.005, res.report.closest_pair
     env.close()
+
+
+def test_the_agent_keeps_its_fingers_off_the_pole_only():
+    """The fingers touch the table to grasp and the simulated arms pass through each other, so the
+    agent checks the fingers against props only; without props the pairs are those of excluding them."""
+    from policies.lfd.agent import _FINGER_BODIES
+    from policies.trajopt.collision import CollisionChecker
+    from policies.trajopt.kinematics import Kinematics
+
+    env = make()
+    env.reset(seed=0)
+    m = env.model
+    kin = Kinematics(m, ("left", "right"))
+    everything = CollisionChecker(kin)
+    props_only = CollisionChecker(kin, props_only=_FINGER_BODIES)
+    excluded = CollisionChecker(kin, exclude_bodies=_FINGER_BODIES)
+    finger = m.body("r_gripper_l_finger_link").id
+
+    def partners(ch):  # bodies checked against the right arm's left finger
+        return {m.body(int(m.geom_bodyid[b])).name for a, b in (*ch.pairs, *ch.pairs[:, ::-1])
+                if m.geom_bodyid[a] == finger}
+
+    assert {"table", "pole", "l_gripper_palm_link"} <= partners(everything)
+    assert partners(props_only) == {"pole"} and partners(excluded) == set()
+    n = len(excluded.pairs)  # the prop pairs come after the others
+    assert np.array_equal(props_only.pairs[:n], excluded.pairs)
+    assert {m.geom(int(g)).name for g in props_only.pairs[n:, 1]} == {"pole"}
+    env.close()

@@ -45,8 +45,9 @@ class AgentSettings:
         registration: TPS-RPM settings preset for the transfer ("transfer": 50 iterations).
         trajopt_steps: at most this many time steps of a segment enter the trajectory
             optimisation (the rest are interpolated in joint space).
-        d_safe: clearance (m) from the table and the other arm in the optimisation; the finger
-            links are exempt (they must touch the rope on the table).
+        d_safe: clearance (m) from the table, props and the other arm in the optimisation; the
+            finger links keep it from props only (they touch the table to grasp, and the simulated
+            arms pass through each other).
         max_segments: nearest mode stops after this many segments.
     """
 
@@ -231,7 +232,7 @@ class TrajectoryTransferAgent:
         init = np.concatenate([seg.joints[knots][:, 0:7], seg.joints[knots][:, 8:15]], axis=1)
         res = plan(self.env.model, {"left": poses[knots, 0], "right": poses[knots, 1]}, init,
                    arms=robot.ARMS, qpos=self._robot_qpos(observation), d_safe=s.d_safe,
-                   exclude_bodies=_FINGER_BODIES)
+                   props_only=_FINGER_BODIES)
         q = np.empty((T, 14))
         for j in range(14):
             q[:, j] = np.interp(np.arange(T), knots, res.q[:, j])

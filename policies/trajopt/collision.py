@@ -6,6 +6,8 @@ not collide with each other in the physics, are checked here):
 - every geom of a planned arm against every collidable geom outside the robot (table, floor,
   poles, props), except flexes (the rope: ``mj_geomDistance`` does not handle them) and bodies
   the caller excludes (the object being held);
+- geoms of the bodies the caller marks ``props_only`` (the fingers, which must touch the table to
+  grasp what lies on it) against props only: world bodies other than the table and the floor;
 - every geom of a planned arm against every geom of the other arm (both arms planned: both move;
   one arm planned: the other is a fixed obstacle at its given configuration);
 - the arm's geoms beyond the shoulder against the robot's body (base, torso, head).
@@ -59,9 +61,12 @@ class CollisionChecker:
     Args:
         kin: the planner's kinematics (its private ``MjData`` is where distances are measured).
         exclude_bodies: names of bodies (with their subtrees) not to check, e.g. a held object.
+        props_only: names of arm bodies (with their subtrees) checked against props only, not
+            against the table, the floor, the robot or the other arm. Their pairs come last, so
+            a scene without props has exactly the pairs it would have with these bodies excluded.
     """
 
-    def __init__(self, kin: Kinematics, exclude_bodies: Iterable[str] = ()) -> None:
+    def __init__(self, kin: Kinematics, exclude_bodies: Iterable[str] = (), props_only: Iterable[str] = ()) -> None:
         m = kin.model
         self.kin = kin
         self.model = m
@@ -69,6 +74,11 @@ class CollisionChecker:
         excluded: set[int] = set()
         for name in exclude_bodies:
             excluded |= _subtree(m, m.body(name).id)
+        only_props: set[int] = set()
+        for name in props_only:
+            only_props |= _subtree(m, m.body(name).id)
+        table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "table")
+        not_props = {0} | (_subtree(m, table) if table >= 0 else set())  # the floor and the table
         flex_bodies = set(int(b) for b in m.flex_vertbodyid) if m.nflex else set()
         arm_of_body: dict[int, str] = {}
         for arm in ("left", "right"):
@@ -77,11 +87,14 @@ class CollisionChecker:
                 arm_of_body[b] = arm
         collidable = [g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]]
         world, body, arm_geoms = [], [], {"left": [], "right": []}
+        prop_checked: dict[str, list[int]] = {"left": [], "right": []}
         for g in collidable:
             b = int(m.geom_bodyid[g])
             if b in excluded or b in flex_bodies:
                 continue
-            if b in arm_of_body:
+            if b in only_props and b in arm_of_body:
+                prop_checked[arm_of_body[b]].append(g)
+            elif b in arm_of_body:
                 arm_geoms[arm_of_body[b]].append(g)
             elif b in robot:
                 body.append(g)
@@ -100,6 +113,9 @@ class CollisionChecker:
         else:
             other = "left" if planned[0] == "right" else "right"
             pairs += [(g, h) for g in arm_geoms[planned[0]] for h in arm_geoms[other]]
+        props = [o for o in world if int(m.geom_bodyid[o]) not in not_props]
+        for arm in planned:
+            pairs += [(g, o) for g in prop_checked[arm] for o in props]
         self.pairs = np.array(pairs, dtype=int).reshape(-1, 2)
         moving = {g for a in planned for g in arm_geoms[a]}
         self._moves2 = np.array([g2 in moving for _, g2 in pairs], dtype=bool)

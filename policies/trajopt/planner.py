@@ -25,8 +25,8 @@ _LIMIT_INSET = 1e-6
 def plan(model: mujoco.MjModel, targets: Any, init_q: Any, *, arms: Sequence[str] = ("right",),
          d_safe: float = 0.02, qpos: Any = None, pos_weight: float = 100.0, rot_weight: float = 10.0,
          check_margin: float = 0.04, collision_rows: int | None = None,
-         exclude_bodies: Iterable[str] = (), pos_tol: float = 0.005, rot_tol: float = 0.02,
-         settings: SQPSettings | None = None) -> PlanResult:
+         exclude_bodies: Iterable[str] = (), props_only: Iterable[str] = (), pos_tol: float = 0.005,
+         rot_tol: float = 0.02, settings: SQPSettings | None = None) -> PlanResult:
     """Joint trajectory of one or both arms that follows tool-frame poses (paper section 3.2).
 
     Minimises ``sum_t ||q_{t+1} - q_t||^2 + sum_t ||w * err(T~_t^-1 fk(q_t))||_1`` (``err``:
@@ -49,6 +49,8 @@ def plan(model: mujoco.MjModel, targets: Any, init_q: Any, *, arms: Sequence[str
         collision_rows: linearised collision rows per time step (closest pairs first);
             default 8 per arm. Fixed, so the subproblem's shape does not change.
         exclude_bodies: bodies (with their subtrees) not checked for collision, e.g. the held object.
+        props_only: arm bodies checked against props only (see :class:`CollisionChecker`), e.g.
+            the finger links, which touch the table to grasp.
         pos_tol: position error (m) up to which a step counts as reached.
         rot_tol: rotation error (rad) up to which a step counts as reached.
         settings: SQP parameters.
@@ -76,15 +78,16 @@ def plan(model: mujoco.MjModel, targets: Any, init_q: Any, *, arms: Sequence[str
     kin = Kinematics(model, arms, full)
     return _solve(kin, tg, q_init, d_safe=d_safe, pos_weight=pos_weight, rot_weight=rot_weight,
                   check_margin=check_margin, rows=rows, exclude_bodies=exclude_bodies,
-                  pos_tol=pos_tol, rot_tol=rot_tol, settings=settings, t0=t0)
+                  props_only=props_only, pos_tol=pos_tol, rot_tol=rot_tol, settings=settings, t0=t0)
 
 
 def _solve(kin: Kinematics, tg: np.ndarray, q_init: np.ndarray, *, d_safe: float, pos_weight: float,
            rot_weight: float, check_margin: float, rows: int, exclude_bodies: Iterable[str],
            pos_tol: float, rot_tol: float, settings: SQPSettings, t0: float,
-           step_weight: np.ndarray | None = None, reported: slice = slice(None)) -> PlanResult:
+           props_only: Iterable[str] = (), step_weight: np.ndarray | None = None,
+           reported: slice = slice(None)) -> PlanResult:
     """Run the SQP on validated input; report on the steps ``reported``."""
-    checker = CollisionChecker(kin, exclude_bodies)
+    checker = CollisionChecker(kin, exclude_bodies, props_only)
     checked = None
     if step_weight is not None:
         checked = np.asarray(step_weight) > 0
