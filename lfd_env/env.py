@@ -49,7 +49,7 @@ class LfdEnv(gym.Env):
     SUPPORTED_OBS_MODES = ("pointcloud", "state")
     SUPPORTED_CONTROL_MODES = control.CONTROL_MODES
     SETTLE_TIME = 0.6  # s of simulation after laying out or perturbing objects
-    PERTURB_ATTEMPTS = 10  # perturbations drawn before giving up (one that pushes rope through the table is redrawn)
+    PERTURB_ATTEMPTS = 10  # perturbations drawn before giving up (one leaving rope below the table top is redrawn)
 
     def __init__(self, *, obs_mode: str = "pointcloud", control_mode: str = "pd_joint_pos",
                  render_mode: str | None = None, obs_points: int = 1024, control_hz: float = 10.0,
@@ -293,8 +293,8 @@ class LfdEnv(gym.Env):
             except perturb.ThroughTheTable:
                 pass
             self.set_state(start)  # new directions from the same generator: still seeded
-        raise RuntimeError(f"every one of {self.PERTURB_ATTEMPTS} perturbations by {distance} m pushed the rope "
-                           "through the table")
+        raise RuntimeError(f"every one of {self.PERTURB_ATTEMPTS} perturbations by {distance} m left rope below "
+                           "the table top (pushed through it or off its edge)")
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)

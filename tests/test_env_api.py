@@ -222,7 +222,7 @@ def test_a_perturbation_that_always_goes_through_the_table_is_a_clear_error(monk
     env = make("OverhandKnot-v0", obs_points=64)
     env.reset(seed=0)
     monkeypatch.setattr(perturb, "drag", through)
-    with pytest.raises(RuntimeError, match="through the table"):
+    with pytest.raises(RuntimeError, match="below the table top"):
         env.reset(seed=0, options={"state": env.get_state(), "perturb": {"distance": 0.1}})
     env.close()
 

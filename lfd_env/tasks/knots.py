@@ -51,8 +51,9 @@ class KnotEnv(LfdEnv):
     with the seed; the arms start raised
     to the sides. ``reset(options={"state": s})`` restores a saved state;
     ``options={"perturb": {"distance": d, "points": 5}}`` then drags 5 evenly spaced rope points by
-    ``d`` m in random horizontal directions (the paper's perturbation; directions that would push
-    rope through the table top are drawn again, from the same seeded generator).
+    ``d`` m in random horizontal directions (the paper's perturbation; directions that would leave
+    rope below the table top, pushed through it or off its edge, are drawn again from the same
+    seeded generator).
 
     ## Success
     ``knot_type(rope, lift=(0, 0, 1)) == TARGET_KNOT`` (:mod:`lfd_env.topology`): the rope is
