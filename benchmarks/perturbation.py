@@ -147,6 +147,7 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
     """
     header = header or meta.header()
     rows = summarise(results, tasks, distances)
+    out.mkdir(parents=True, exist_ok=True)
     meta.write_json(out / "perturbation.json", {"meta": header, "notes": list(notes), "trials_per_cell": trials,
                                                "base_seed": seed, "cells": rows, "trials": sorted(
                                                    results, key=lambda r: (r["task"], r["perturb"], r["trial"]))})
@@ -166,22 +167,97 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
     _plot(rows, tasks, out / "perturbation.png")
 
 
+def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
+    """One Table 1 from several runs (each a folder with ``perturbation.json``), written under ``out``.
+
+    A row per (task, d_pert) of every run, in the paper's task order, each naming its run; a knot of
+    the paper's table that no run covers gets a row with the paper's figure and no result. Returns
+    the rows. Raises ``ValueError`` for a folder without a readable table or a cell found twice.
+    """
+    runs, rows, seen = [], [], {}
+    for k, src in enumerate(sources, 1):
+        path = Path(src) / "perturbation.json"
+        try:
+            data = json.loads(path.read_text())
+            cells, header = data["cells"], data["meta"]
+        except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+            raise ValueError(f"{path}: not a perturbation table ({type(e).__name__}: {e})") from e
+        runs.append({"run": k, "source": str(src), "meta": header, "trials_per_cell": data.get("trials_per_cell"),
+                     "base_seed": data.get("base_seed"), "notes": data.get("notes", [])})
+        for c in cells:
+            key = (c["task"], round(c["d_pert"], 4))
+            if key in seen:
+                raise ValueError(f"{c['task']} at {100 * c['d_pert']:.0f} cm is in run {seen[key]} and in {src}")
+            seen[key] = str(src)
+            rows.append({**c, "run": k})
+    order = {t: i for i, t in enumerate(PAPER_TABLE)}
+    covered = {r["task"] for r in rows}
+    for t, cells in PAPER_TABLE.items():
+        for d in cells:
+            if t not in covered:
+                rows.append({"task": t, "d_pert": d, "successes": None, "trials": 0, "rate": None,
+                             "wilson95": None, "failures": {}, "paper": f"{cells[d]}/{PAPER_TRIALS}", "run": None})
+    rows.sort(key=lambda r: (order.get(r["task"], len(order)), r["task"], r["d_pert"]))
+    out.mkdir(parents=True, exist_ok=True)
+    now = meta.header()
+    meta.write_json(out / "perturbation.json", {"meta": now, "runs": runs, "cells": rows})
+    lines = ["# The paper's Table 1 in simulation: every knot", "", f"Command: `{now['command']}`  ",
+             f"Combined on {now['date']} from the runs listed below (their own tables hold every "
+             "trial). Agent: policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped "
+             "demonstration; the paper: a real PR2, 5 trials per cell. A knot without a result has no "
+             "task in the suite yet.", "",
+             "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures | run |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["run"] is None:
+            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | not in the suite yet | | | {r['paper']} | | |")
+            continue
+        ci = f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"
+        fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
+        lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {r['successes']}/{r['trials']} | "
+                     f"{100 * r['rate']:.0f} % | {ci} | {r['paper'] or '-'} | {fails} | {r['run']} |")
+    lines += ["", "Runs:", ""]
+    for run_ in runs:
+        h = run_["meta"]
+        lines.append(f"{run_['run']}. [{run_['source']}]({_rel(Path(run_['source']) / 'perturbation.md', out)}): "
+                     f"`{h.get('command', '?')}`, {h.get('date', '?')}, {h.get('machine', {}).get('cpu', '?')}, "
+                     f"{run_['trials_per_cell']} trials per cell, base seed {run_['base_seed']}"
+                     + (" (rebuilt from stored trials: see its notes)" if run_["notes"] else ""))
+    versions = {json.dumps(r["meta"].get("versions", {}), sort_keys=True) for r in runs}
+    if len(versions) == 1:
+        lines += ["", "Versions (every run): " + ", ".join(f"{k} {v}" for k, v in runs[0]["meta"]["versions"].items())]
+    else:
+        lines += ["", "Versions differ between runs: see each run's table."]
+    (out / "perturbation.md").write_text("\n".join(lines) + "\n")
+    done = [r for r in rows if r["run"] is not None]
+    _plot(done, list(dict.fromkeys(r["task"] for r in done)), out / "perturbation.png")
+    return rows
+
+
+def _rel(target: Path, start: Path) -> str:
+    """``target`` relative to the folder ``start`` (for Markdown links)."""
+    import os
+
+    return os.path.relpath(target.resolve(), start.resolve())
+
+
 def _plot(rows: list[dict[str, Any]], tasks: list[str], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for t in tasks:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j, t in enumerate(tasks):
         rs = [r for r in rows if r["task"] == t and r["trials"]]
         if not rs:
             continue
-        x = [100 * r["d_pert"] for r in rs]
+        dx = 0.12 * (j - (len(tasks) - 1) / 2)  # tasks side by side, so equal figures do not hide each other
+        x = [100 * r["d_pert"] + dx for r in rs]
         y = [r["rate"] for r in rs]
         err = [[r["rate"] - r["wilson95"][0] for r in rs], [r["wilson95"][1] - r["rate"] for r in rs]]
         line = ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=f"{t} (sim)")
-        px = [100 * d for d in PAPER_TABLE.get(t, {})]
+        px = [100 * d + dx for d in PAPER_TABLE.get(t, {})]
         py = [v / PAPER_TRIALS for v in PAPER_TABLE.get(t, {}).values()]
         if px:
             ax.plot(px, py, "s", mfc="none", color=line[0].get_color(), label=f"{t} (paper)")
@@ -189,7 +265,7 @@ def _plot(rows: list[dict[str, Any]], tasks: list[str], path: Path) -> None:
     ax.set_ylabel("success rate")
     ax.set_ylim(-0.05, 1.05)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -205,6 +281,16 @@ def main(args: argparse.Namespace) -> int:
         raise SystemExit(f"unknown or unregistered tasks {unknown}; registered: {lfd_env.registered_tasks()}")
     distances = list(SWEEP) if args.sweep else [float(x) for x in args.distances.split(",")]
     out = Path(args.out) if args.out else meta.results_dir() / ("perturbation_sweep" if args.sweep else "perturbation")
+    if args.combine:
+        try:
+            rows = combine([Path(s) for s in args.combine.split(",")], out)
+        except ValueError as e:
+            raise SystemExit(str(e)) from e
+        for r in rows:
+            got = "not in the suite yet" if r["run"] is None else f"{r['successes']}/{r['trials']}"
+            print(f"{r['task']:24s} d_pert {100 * r['d_pert']:4.0f} cm: {got} (paper {r['paper'] or '-'})")
+        print(f"table: {out / 'perturbation.md'}")
+        return 0
     results = run(tasks, distances, args.trials, args.seed, args.workers, out, args.resume)
     for r in summarise(results, tasks, distances):
         print(f"{r['task']:24s} d_pert {100 * r['d_pert']:4.0f} cm: {r['successes']}/{r['trials']} "
@@ -224,4 +310,6 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--workers", type=int, default=1, help="parallel processes (results identical for any number)")
     p.add_argument("--resume", action="store_true", help="keep finished trials of a previous run in --out")
     p.add_argument("--out", help="output folder (default benchmarks/results/perturbation)")
+    p.add_argument("--combine", metavar="DIR[,DIR...]",
+                   help="run nothing: combine these runs' tables into one Table 1 in --out")
     p.set_defaults(func=main)

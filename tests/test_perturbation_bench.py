@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from benchmarks.perturbation import FAILURE_CAUSES, classify, summarise, trial_seed, wilson, write_tables
+from benchmarks.perturbation import FAILURE_CAUSES, classify, combine, summarise, trial_seed, wilson, write_tables
 
 
 def test_trial_seeds_are_stable_and_distinct():
@@ -91,3 +91,43 @@ def test_an_episode_that_loses_the_rope_ends_as_a_classified_failure(monkeypatch
     assert len(calls) == 1 and res["object_lost"].endswith("view") and not res["success"]
     assert res["rope_off_table"] == 0.0  # the rope still lies on the table here
     assert classify(res) == "object_lost"
+
+
+def _run_folder(path, task, distances, wins, header_date="2026-01-01T00:00:00+00:00"):
+    results = [{"task": task, "perturb": d, "trial": i, "seed": i, "success": i < w,
+                "failure": None if i < w else "wrong_or_no_knot"} for d, w in zip(distances, wins) for i in range(4)]
+    header = {"command": f"lfd-bench perturbation --tasks {task}", "date": header_date,
+              "versions": {"python": "3.11"}, "machine": {"cpu": "cpu-x", "cores": 2, "system": "y"}}
+    write_tables(results, [task], distances, 4, 0, path, header=header)
+    return path
+
+
+def test_combined_table_has_every_knot_in_the_papers_order(tmp_path):
+    clove = _run_folder(tmp_path / "clove", "CloveHitch-v0", [0.03, 0.10], [1, 0])
+    over = _run_folder(tmp_path / "over", "OverhandKnot-v0", [0.03, 0.10], [3, 2])
+    rows = combine([clove, over], tmp_path / "all")
+    assert [(r["task"], r["d_pert"]) for r in rows] == [
+        (t, d) for t in ("OverhandKnot-v0", "FigureEightKnot-v0", "DoubleOverhandKnot-v0", "SquareKnot-v0",
+                         "CloveHitch-v0") for d in (0.03, 0.10)]
+    by = {(r["task"], r["d_pert"]): r for r in rows}
+    assert by["OverhandKnot-v0", 0.03]["successes"] == 3 and by["OverhandKnot-v0", 0.03]["run"] == 2
+    assert by["CloveHitch-v0", 0.10]["successes"] == 0 and by["CloveHitch-v0", 0.10]["run"] == 1
+    assert by["SquareKnot-v0", 0.03]["run"] is None and by["SquareKnot-v0", 0.03]["paper"] == "5/5"
+    md = (tmp_path / "all" / "perturbation.md").read_text()
+    assert "| OverhandKnot-v0 | 3 cm | 3/4 | 75 % |" in md and "| 2 |" in md
+    assert "| SquareKnot-v0 | 3 cm | not in the suite yet |" in md
+    assert "](../clove/perturbation.md)" in md and "cpu-x" in md
+    assert (tmp_path / "all" / "perturbation.png").stat().st_size > 0
+
+
+def test_combining_refuses_a_cell_twice_and_a_folder_without_a_table(tmp_path):
+    a = _run_folder(tmp_path / "a", "OverhandKnot-v0", [0.03], [1])
+    b = _run_folder(tmp_path / "b", "OverhandKnot-v0", [0.03], [2])
+    with pytest.raises(ValueError, match="OverhandKnot-v0 at 3 cm is in run"):
+        combine([a, b], tmp_path / "all")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="not a perturbation table"):
+        combine([a, tmp_path / "empty"], tmp_path / "all")
+    (tmp_path / "empty" / "perturbation.json").write_text("{truncated")
+    with pytest.raises(ValueError, match="not a perturbation table"):
+        combine([tmp_path / "empty"], tmp_path / "all")
