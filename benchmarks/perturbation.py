@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import multiprocessing as mp
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -176,6 +177,8 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
     """
     runs, rows, seen = [], [], {}
     for k, src in enumerate(sources, 1):
+        if Path(src).resolve() == Path(out).resolve():
+            raise ValueError(f"--out {out} is one of the runs combined: its table would be overwritten")
         path = Path(src) / "perturbation.json"
         try:
             data = json.loads(path.read_text())
@@ -209,8 +212,10 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures | run |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if r["run"] is None:
-            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | not in the suite yet | | | {r['paper']} | | |")
+        if r["run"] is None or not r["trials"]:
+            what = "not in the suite yet" if r["run"] is None else "no trials"
+            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {what} | | | {r['paper'] or '-'} | | "
+                         f"{r['run'] or ''} |")
             continue
         ci = f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"
         fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
@@ -236,8 +241,6 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
 
 def _rel(target: Path, start: Path) -> str:
     """``target`` relative to the folder ``start`` (for Markdown links)."""
-    import os
-
     return os.path.relpath(target.resolve(), start.resolve())
 
 

@@ -131,3 +131,10 @@ def test_combining_refuses_a_cell_twice_and_a_folder_without_a_table(tmp_path):
     (tmp_path / "empty" / "perturbation.json").write_text("{truncated")
     with pytest.raises(ValueError, match="not a perturbation table"):
         combine([tmp_path / "empty"], tmp_path / "all")
+
+
+def test_combining_never_overwrites_a_run_it_reads(tmp_path):
+    a = _run_folder(tmp_path / "a", "OverhandKnot-v0", [0.03], [1])
+    with pytest.raises(ValueError, match="would be overwritten"):
+        combine([a], a)
+    assert json.loads((a / "perturbation.json").read_text())["cells"][0]["successes"] == 1
