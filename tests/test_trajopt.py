@@ -261,3 +261,32 @@ def test_subproblem_is_dpp_and_compiled_once(model, rng):
     res = plan(model, {"right": tg}, q_true - 0.03, settings=SQPSettings(max_iter=20))
     assert res.ok
     assert get_subproblem(6, 1, 8) is sub and sub.problem._cache.param_prog is compiled
+
+
+def test_a_subproblem_clarabel_cannot_solve_counts_as_a_rejected_step(model, rng, monkeypatch):
+    """Clarabel gives up on some badly scaled subproblems; the SQP shrinks its box and goes on."""
+    import cvxpy as cp
+
+    from policies.trajopt import convex, sqp
+
+    q_true = CENTRE["right"]
+    target = fk_targets(model, ("right",), q_true[None])[0, 0]
+    init = q_true + rng.normal(0.0, 0.05, 7)
+    solve, calls, outcomes = convex.ConvexSubproblem.solve, [], []
+
+    def flaky(self, data):
+        calls.append(1)
+        if len(calls) <= 2:
+            raise cp.error.SolverError("Clarabel returned status infeasible")
+        return solve(self, data)
+
+    def recorded(*a, **kw):
+        outcomes.append(optimise(*a, **kw))
+        return outcomes[-1]
+
+    optimise = sqp.optimise
+    monkeypatch.setattr(convex.ConvexSubproblem, "solve", flaky)
+    monkeypatch.setattr("policies.trajopt.planner.optimise", recorded)
+    res = solve_ik(model, target, "right", init_q=init, restarts=0)
+    assert res.ok and res.report.status == "ok"
+    assert outcomes[0].solver_failures == 2 and outcomes[0].qp_solves == len(calls)

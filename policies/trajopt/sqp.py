@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cvxpy as cp
 import numpy as np
 
 from policies.trajopt.convex import get_subproblem
@@ -66,6 +67,7 @@ class SQPOutcome:
         qp_solves: convex subproblems solved.
         penalty: final collision penalty coefficient.
         converged: the loop stopped on a convergence test, not on the iteration limit.
+        solver_failures: subproblems Clarabel could not solve (each counted as a rejected step).
     """
 
     q: np.ndarray
@@ -74,6 +76,7 @@ class SQPOutcome:
     qp_solves: int
     penalty: float
     converged: bool
+    solver_failures: int = 0
 
 
 def optimise(problem: TrajectoryProblem, q_init: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -88,7 +91,7 @@ def optimise(problem: TrajectoryProblem, q_init: np.ndarray, lower: np.ndarray, 
     q = q_init.copy()
     ev = problem.evaluate(q)
     penalty, trust = s.penalty, s.trust_size
-    iterations = solves = 0
+    iterations = solves = failures = 0
     converged = False
     for increase in range(s.max_penalty_increases + 1):
         converged = False
@@ -101,8 +104,18 @@ def optimise(problem: TrajectoryProblem, q_init: np.ndarray, lower: np.ndarray, 
                 data.upper = np.minimum(trust, upper - q)
                 if s.start_fixed:
                     data.lower[0] = data.upper[0] = 0.0
-                dq, model = sub.solve(data)
                 solves += 1
+                try:
+                    dq, model = sub.solve(data)
+                except cp.error.SolverError:
+                    # Clarabel gives up on some badly scaled subproblems (a large collision penalty);
+                    # the zero step is always feasible, so treat it as a rejected step: a smaller box
+                    failures += 1
+                    trust *= s.trust_shrink
+                    if trust < s.min_trust_size:
+                        converged = True
+                        break
+                    continue
                 approx = merit - model
                 if approx < s.min_approx_improve or approx < s.min_approx_improve_frac * abs(merit):
                     converged = True
@@ -122,4 +135,4 @@ def optimise(problem: TrajectoryProblem, q_init: np.ndarray, lower: np.ndarray, 
             break
         penalty *= s.penalty_increase
         trust = max(trust, s.min_trust_size / s.trust_shrink * 1.5)
-    return SQPOutcome(q, ev, iterations, solves, penalty, converged)
+    return SQPOutcome(q, ev, iterations, solves, penalty, converged, failures)
