@@ -113,7 +113,8 @@ def main(args: argparse.Namespace) -> int:
             continue
         print(f"  segment {d['index']}: demo {d['demo']} segment {d['segment']} ({d['segment_name']}), "
               f"{d['n_points']} points, registration {d['registration_time']:.2f} s, trajopt "
-              f"{d['trajopt_time']:.2f} s ({d['trajopt_status']}, max error {d['max_pos_error'] * 1000:.1f} mm)")
+              f"{d['trajopt_time']:.2f} s ({d['trajopt_status']}, worst pose error {d['max_pos_error'] * 1000:.1f} mm, "
+              f"{np.degrees(d['max_rot_error']):.1f} deg)")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     frames = res.pop("frames")
