@@ -98,6 +98,16 @@ def rope_off_table(env: Any) -> float:
     return float(np.mean(z < env.spec_scene.table.height - 0.02))
 
 
+def describe_decision(d: dict[str, Any]) -> str:
+    """One line on one of the agent's looks (an entry of ``run_episode(...)["decisions"]``)."""
+    if d["done"]:
+        return "done"
+    return (f"segment {d['index']}: demo {d['demo']} segment {d['segment']} ({d['segment_name']}), "
+            f"{d['n_points']} points, registration {d['registration_time']:.2f} s, trajopt "
+            f"{d['trajopt_time']:.2f} s ({d['trajopt_status']}, worst pose error "
+            f"{d['max_pos_error'] * 1000:.1f} mm, {np.degrees(d['max_rot_error']):.1f} deg)")
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the agent once and report (the README's main job)."""
     from lfd_env.video import write_video
@@ -108,13 +118,7 @@ def main(args: argparse.Namespace) -> int:
     res = run_episode(args.task, demos, seed=args.seed, perturb=args.perturb, mode=args.mode,
                       demo=args.demo, frame_every=1)
     for d in res["decisions"]:
-        if d["done"]:
-            print("  done")
-            continue
-        print(f"  segment {d['index']}: demo {d['demo']} segment {d['segment']} ({d['segment_name']}), "
-              f"{d['n_points']} points, registration {d['registration_time']:.2f} s, trajopt "
-              f"{d['trajopt_time']:.2f} s ({d['trajopt_status']}, worst pose error {d['max_pos_error'] * 1000:.1f} mm, "
-              f"{np.degrees(d['max_rot_error']):.1f} deg)")
+        print("  " + describe_decision(d))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     frames = res.pop("frames")

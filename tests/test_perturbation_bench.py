@@ -93,6 +93,18 @@ def test_an_episode_that_loses_the_rope_ends_as_a_classified_failure(monkeypatch
     assert classify(res) == "object_lost"
 
 
+def test_tie_describes_each_look_with_both_pose_errors():
+    from benchmarks.tie import describe_decision
+    from policies.lfd.agent import SegmentDecision
+
+    d = SegmentDecision(0, 0, 0, "loop", None, 171, 0.12, 5.89, "not_converged", 4e-6, 0.4213, 60).as_dict()
+    line = describe_decision(d)
+    assert "segment 0: demo 0 segment 0 (loop), 171 points" in line
+    assert "not_converged, worst pose error 0.0 mm, 24.1 deg" in line
+    done = SegmentDecision(3, 0, -1, "done", None, 150, 0.0, 0.0, "done", 0.0, 0.0, 0, done=True).as_dict()
+    assert describe_decision(done) == "done"
+
+
 def _run_folder(path, task, distances, wins, header_date="2026-01-01T00:00:00+00:00"):
     results = [{"task": task, "perturb": d, "trial": i, "seed": i, "success": i < w,
                 "failure": None if i < w else "wrong_or_no_knot"} for d, w in zip(distances, wins) for i in range(4)]
