@@ -158,14 +158,21 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
              "policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped demonstration.", "",
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures |",
              "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        rate = "" if r["rate"] is None else f"{100 * r['rate']:.0f} %"
-        ci = f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"
-        fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
-        lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {r['successes']}/{r['trials']} | {rate} | "
-                     f"{ci} | {r['paper'] or '-'} | {fails} |")
+    lines += [_markdown_row(r) for r in rows]
     (out / "perturbation.md").write_text("\n".join(lines) + "\n")
     _plot(rows, tasks, out / "perturbation.png")
+
+
+def _markdown_row(r: dict[str, Any], *extra: str) -> str:
+    """A cell of :func:`summarise` as a Markdown table row (``extra`` columns appended)."""
+    if r["trials"]:
+        result = [f"{r['successes']}/{r['trials']}", f"{100 * r['rate']:.0f} %",
+                  f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"]
+    else:
+        result = ["no trials", "", ""]
+    fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
+    cols = [r["task"], f"{100 * r['d_pert']:.0f} cm", *result, r["paper"] or "-", fails, *extra]
+    return "| " + " | ".join(cols) + " |"
 
 
 def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
@@ -195,11 +202,11 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
             rows.append({**c, "run": k})
     order = {t: i for i, t in enumerate(PAPER_TABLE)}
     covered = {r["task"] for r in rows}
-    for t, cells in PAPER_TABLE.items():
-        for d in cells:
+    for t, paper in PAPER_TABLE.items():
+        for d in paper:
             if t not in covered:
                 rows.append({"task": t, "d_pert": d, "successes": None, "trials": 0, "rate": None,
-                             "wilson95": None, "failures": {}, "paper": f"{cells[d]}/{PAPER_TRIALS}", "run": None})
+                             "wilson95": None, "failures": {}, "paper": f"{paper[d]}/{PAPER_TRIALS}", "run": None})
     rows.sort(key=lambda r: (order.get(r["task"], len(order)), r["task"], r["d_pert"]))
     out.mkdir(parents=True, exist_ok=True)
     now = meta.header()
@@ -212,15 +219,10 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures | run |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if r["run"] is None or not r["trials"]:
-            what = "not in the suite yet" if r["run"] is None else "no trials"
-            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {what} | | | {r['paper'] or '-'} | | "
-                         f"{r['run'] or ''} |")
-            continue
-        ci = f"{100 * r['wilson95'][0]:.0f}-{100 * r['wilson95'][1]:.0f} %"
-        fails = ", ".join(f"{c} {v}" for c, v in r["failures"].items()) or "-"
-        lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {r['successes']}/{r['trials']} | "
-                     f"{100 * r['rate']:.0f} % | {ci} | {r['paper'] or '-'} | {fails} | {r['run']} |")
+        if r["run"] is None:
+            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | not in the suite yet | | | {r['paper']} | |  |")
+        else:
+            lines.append(_markdown_row(r, str(r["run"])))
     lines += ["", "Runs:", ""]
     for run_ in runs:
         h = run_["meta"]
