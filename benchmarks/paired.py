@@ -23,7 +23,8 @@ def load_trials(folders: Sequence[Path]) -> tuple[dict[tuple, dict[str, Any]], l
     """Every trial of the runs in ``folders`` keyed by (task, d_pert, trial), and each run's input.
 
     Raises:
-        ValueError: a folder without a readable ``perturbation.json``, or a trial found twice.
+        ValueError: a folder without a readable ``perturbation.json``, a trial found twice, or
+            runs made with different inputs (one side of a comparison is one setting).
     """
     trials: dict[tuple, dict[str, Any]] = {}
     inputs = []
@@ -35,6 +36,9 @@ def load_trials(folders: Sequence[Path]) -> tuple[dict[tuple, dict[str, Any]], l
             if key in trials:
                 raise ValueError(f"{key} is in two of the runs given")
             trials[key] = r
+    if len(set(inputs)) > 1:
+        raise ValueError("the runs " + ", ".join(f"{src} ({i})" for src, i in zip(folders, inputs))
+                         + " were made with different inputs: one side of a comparison must be one setting")
     return trials, inputs
 
 

@@ -220,3 +220,7 @@ def test_paired_comparison_counts_discordant_trials(tmp_path):
         compare(other, {("OverhandKnot-v0", 0.03, 0): {"seed": 0, "success": True}})
     with pytest.raises(ValueError, match="share no trial"):
         write_comparison([a], [_run_folder(tmp_path / "c", "CloveHitch-v0", [0.03], [1])], tmp_path / "cmp2")
+    d = _run_folder(tmp_path / "d", "CloveHitch-v0", [0.03], [1], inp=agent_input(4096, 0.3))
+    with pytest.raises(ValueError, match="different inputs"):  # one side mixing two settings
+        write_comparison([a], [b, d], tmp_path / "cmp3")
+    assert not (tmp_path / "cmp3").exists()
