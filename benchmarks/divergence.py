@@ -84,13 +84,14 @@ def divergence(task: str, demos: Path, *, seed: int = 0, demo: int = 0, replay: 
     unknown = sorted(set(replay) - set(names))
     if unknown:
         raise ValueError(f"no segment named {unknown} in demonstration {demo}; its segments: {names}")
-    scratch = gym.make(task, disable_env_checker=True).unwrapped
+    env = gym.make(task, disable_env_checker=True).unwrapped
 
     def rope_of(state: np.ndarray) -> np.ndarray:
-        scratch.reset(options={"state": state})
-        return scratch.physics.rope_vertices().copy()
+        env.reset(options={"state": state})
+        return env.physics.rope_vertices().copy()
 
-    env = gym.make(task, disable_env_checker=True).unwrapped
+    ref = [rope_of(seg.state) for seg in d.segments]  # the demonstration's, before the run
+    ref_final = None if d.final_state is None else rope_of(d.final_state)
     obs, info = env.reset(seed=seed, options={"state": d.segments[0].state})
     agent = ReplayAgent(env, lib, replay, mode="sequential", demo=demo)
     looks: list[np.ndarray] = []
@@ -112,13 +113,12 @@ def divergence(task: str, demos: Path, *, seed: int = 0, demo: int = 0, replay: 
         if dec["done"] or k >= len(d.segments):
             break
         seg = d.segments[k]
-        segments.append({"name": seg.name, **rope_distance(look, rope_of(seg.state)),
+        segments.append({"name": seg.name, **rope_distance(look, ref[k]),
                          "grasp_shift": grasp_shift(seg, agent.warped[k]), "decision": dec})
-    final = None if d.final_state is None else rope_distance(rope, rope_of(d.final_state))
+    final = None if ref_final is None else rope_distance(rope, ref_final)
     out = {"task": task, "seed": seed, "demo": demo, "replay": sorted(set(replay)), "segments": segments,
            "final": final, "knot_type": info.get("knot_type"), "success": bool(info.get("is_success", False))}
     env.close()
-    scratch.close()
     return out
 
 
