@@ -2,7 +2,8 @@
 
 Test curves: parametric knots (trefoil, figure-eight, torus knot T(2,5)), closed braids (the
 twist knot 5_2 = closure of s1^3 s2 s1^-1 s2, square s1^3 s2^-3, granny s1^3 s2^3), long knots
-cut from them and tied in series along one rope (connected sums), hitches drawn on a cylinder
+cut from them and tied in series along one rope (connected sums), flat table diagrams of
+half knots tied with the two ends of one rope (reef and granny), hitches drawn on a cylinder
 around a pole, and decoys. Ropes are about 1.5 m long with knots a few cm across and strands
 1.2 cm apart at their closest, under random rotations, scalings, vertex counts and 1 mm noise.
 """
@@ -226,6 +227,37 @@ def place(p, rng, base, noise=0.001):
     return p @ R.T + base + rng.normal(scale=noise, size=p.shape)
 
 
+# ----------------------------------------------------------------------------- reef knot on a table
+#: Flat diagrams of knots tied with the two ends of one rope lying on a table (x away from the
+#: robot, y to its left, z up; units of 0.4 m; z is 1 where a strand lies over another). The
+#: middle of the rope is the bight (x 0.2-0.6); each half knot is one end wrapped once round the
+#: other strand, entering the region between the knot and the bight under it.
+_HALF_1 = [  # the left strand runs straight toward the bight; the right end crosses over it at
+    # x = 0.2, goes back under it at x = 0.3, and leaves over its own strand
+    (0.0, 0.15, 0), (0.15, 0.15, 0), (0.2, 0.15, 0), (0.25, 0.15, 0), (0.3, 0.15, 2), (0.35, 0.15, 0),
+    (0.5, 0.15, 0), (0.6, 0.0, 0), (0.5, -0.15, 0), (0.35, -0.15, 0), (0.28, -0.15, 0),
+    (0.2, 0.0, 1), (0.2, 0.15, 1), (0.2, 0.3, 1), (0.3, 0.3, 0), (0.3, 0.15, 0), (0.3, 0.0, 0),
+    (0.26, -0.04, 1), (0.15, -0.15, 1)]
+_LEFT_WRAPS = [  # second half knot, mirror image of the first: the left end wraps the right strand
+    (-0.4, 0.3, 1), (-0.25, 0.15, 1), (-0.14, 0.04, 1), (-0.1, 0.0, 0), (-0.1, -0.15, 0), (-0.1, -0.3, 0),
+    (-0.2, -0.3, 1), (-0.2, -0.15, 1), (-0.2, 0.0, 1), (-0.12, 0.15, 0)]
+_RIGHT_PASSES = [(0.05, -0.15, 0), (-0.1, -0.15, 1), (-0.2, -0.15, 0), (-0.5, -0.15, 0)]
+_LEFT_PASSES = [(-0.5, 0.15, 0), (-0.2, 0.15, 0), (-0.1, 0.15, 2)]
+_RIGHT_WRAPS = [  # second half knot tied like the first: the right end wraps the left strand again
+    (0.05, -0.15, 0), (-0.12, -0.15, 0), (-0.2, 0.0, 1), (-0.2, 0.15, 1), (-0.2, 0.3, 1),
+    (-0.1, 0.3, 0), (-0.1, 0.15, 0), (-0.1, 0.0, 0), (-0.14, -0.06, 1), (-0.3, -0.3, 1)]
+
+
+def table_knot(name):
+    """A one-rope knot lying on a table: ``"half"`` (one half knot: 3_1), ``"reef"`` (square) or
+    ``"granny"`` (the second half knot tied like the first); in m, 1.2-1.7 m long."""
+    wps = {"half": [(-0.3, 0.15, 0)] + _HALF_1 + [(-0.3, -0.15, 0)],
+           "reef": _LEFT_WRAPS + _HALF_1 + _RIGHT_PASSES,
+           "granny": _LEFT_PASSES + _HALF_1 + _RIGHT_WRAPS}[name]
+    w = np.array(wps, dtype=float) * [0.4, 0.4, 0.012]
+    return resample(w, 64)
+
+
 # ----------------------------------------------------------------------------- decoys
 def loop_with_end_over():
     """A rope makes a loop (one crossing) and its end then lies across the loop, above it."""
@@ -398,6 +430,16 @@ def test_square_and_granny_constructions():
     assert vs == jones_product(v1, mirror_jones(v1))
     assert vg == jones_product(v1, v1)
     assert jones_polynomial(knot_rope("granny_mirror")) == mirror_jones(vg)
+
+
+@pytest.mark.parametrize("name,expected", [("half", "3_1"), ("reef", "square"), ("granny", "granny")])
+def test_knots_tied_with_the_two_ends_of_one_rope(name, expected):
+    """The square knot of the knot tasks: two half knots between the rope's two ends,
+    of opposite handedness, read "square" with the ends lifted; tied alike, "granny"."""
+    p = table_knot(name)
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        assert knot_type(place(p, rng, np.array([0.5, 0.0, 0.66])), lift=(0, 0, 1)) == expected
 
 
 def test_signature():
