@@ -229,7 +229,8 @@ def place(p, rng, base, noise=0.001):
 
 # ----------------------------------------------------------------------------- reef knot on a table
 #: Flat diagrams of knots tied with the two ends of one rope lying on a table (x away from the
-#: robot, y to its left, z up; units of 0.4 m; z is 1 where a strand lies over another). The
+#: robot, y to its left, z up; x and y in units of 0.4 m, z in layers of 1.2 cm, one rope's
+#: thickness: 0 on the table, 1 or 2 where a strand lies over others). The
 #: middle of the rope is the bight (x 0.2-0.6); each half knot is one end wrapped once round the
 #: other strand, entering the region between the knot and the bight under it.
 _HALF_1 = [  # the left strand runs straight toward the bight; the right end crosses over it at
