@@ -33,9 +33,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from lfd_env.camera import CameraParams
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
+from policies.scripted.rollout import first_that_ties
 from policies.scripted.overhand import (
     OPEN,
     S_END,
@@ -143,21 +143,6 @@ def cover_both(rope: np.ndarray, lift: float = COVER_LIFT, beyond: float = COVER
 #: (m from the end) and the cover's (lift, beyond) in m. The first is the open-loop choice.
 CANDIDATES: tuple[tuple[float, tuple[float, float]], ...] = tuple(
     (s_coil, cover) for s_coil in (S_COIL, 0.17) for cover in ((COVER_LIFT, COVER_BEYOND), (COVER_LIFT, 0.12), (0.05, 0.16)))
-SETTLE_STEPS = 20  # control steps the rope must still read 5_1 after a rollout's last release
-
-
-class _Fixed(ScriptedDemonstrator):
-    """Runs given keyframe functions as its segments (a rollout of one candidate)."""
-
-    GUARD_REFINE = True
-
-    def __init__(self, env, funcs) -> None:
-        self.funcs = funcs
-        self.SEGMENTS = tuple(f"seg_{k}" for k in range(len(funcs)))
-        super().__init__(env)
-
-    def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
-        return self.funcs[k](rope)
 
 
 class DoubleOverhandDemonstrator(ScriptedDemonstrator):
@@ -210,38 +195,7 @@ class DoubleOverhandDemonstrator(ScriptedDemonstrator):
 
     def _choose(self) -> int:
         """Index of the first candidate whose simulated coil and cover tie the knot (0 if none)."""
-        env = self.env
-        twin = type(env)(obs_mode="state", control_mode=env.control_mode, obs_points=16,
-                         control_hz=1.0 / env.control_dt, camera=CameraParams(32, 24))
-        state = env.get_state()
-        try:
-            for i, (s_coil, (lift, beyond)) in enumerate(CANDIDATES):
-                self.rollouts += 1
-                if _ties(twin, state, [lambda r, s=s_coil: coil(r, s), lambda r, a=lift, b=beyond: cover_both(r, a, b)]):
-                    return i
-        finally:
-            twin.close()
-        return 0
-
-
-def _ties(twin, state: np.ndarray, funcs) -> bool:
-    """Whether running ``funcs`` as segments from ``state`` in ``twin`` ends in the task's success,
-    still read after :data:`SETTLE_STEPS` more steps."""
-    obs, _ = twin.reset(options={"state": state})
-    pol = _Fixed(twin, funcs)
-    info: dict = {}
-    try:
-        while True:
-            a = pol.act(obs)
-            if pol.done:
-                break
-            obs, _, _, truncated, info = twin.step(a)
-            if truncated:
-                return False
-    except ValueError:  # a keyframe the arm cannot reach, a coil without two turns: not this one
-        return False
-    if not info.get("is_success"):
-        return False
-    for _ in range(SETTLE_STEPS):
-        obs, _, _, _, info = twin.step(pol.act(obs))
-    return info.get("knot_type") == twin.TARGET_KNOT
+        i, n = first_that_ties(self.env, [[lambda r, s=s_coil: coil(r, s), lambda r, a=lift, b=beyond: cover_both(r, a, b)]
+                                          for s_coil, (lift, beyond) in CANDIDATES], guard_refine=self.GUARD_REFINE)
+        self.rollouts += n
+        return i

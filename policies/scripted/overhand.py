@@ -97,14 +97,19 @@ def first_loop(rope: np.ndarray) -> Crossing:
     return min(cs, key=lambda c: c.s_hi - c.s_lo)
 
 
-def make_loop(rope: np.ndarray) -> list[Keyframe]:
-    """Segment ``loop``: pin the standing part, carry the rope round the near side and over it."""
-    pin, _, n_pin = frame_at(rope, S_PIN)
-    g, _, n_g = frame_at(rope, S_CARRY)
-    sw, _, n_sw = frame_at(rope, S_SWING)
-    c, _, n_c = frame_at(rope, S_OVER)
-    drop = c - OVER_BEYOND * n_c  # far side of the standing part
-    swing = sw + SWING_OUT * n_sw  # near side
+def make_loop(rope: np.ndarray, *, s_pin: float = S_PIN, s_carry: float = S_CARRY, s_swing: float = S_SWING,
+              s_over: float = S_OVER, side: float = 1.0) -> list[Keyframe]:
+    """Segment ``loop``: pin the standing part, carry the rope round the near side and over it.
+
+    The arc lengths default to the overhand's; ``side=-1`` swings round the far side instead and
+    lays the carried point down on the near side of the standing part.
+    """
+    pin, _, n_pin = frame_at(rope, s_pin)
+    g, _, n_g = frame_at(rope, s_carry)
+    sw, _, n_sw = frame_at(rope, s_swing)
+    c, _, n_c = frame_at(rope, s_over)
+    drop = c - side * OVER_BEYOND * n_c  # far side of the standing part (side 1)
+    swing = sw + side * SWING_OUT * n_sw  # near side (side 1)
     return [
         *pin_and_pick_up(pin, n_pin, g, n_g),
         Keyframe({"right": grip_pose(swing, n_g, CARRY_HEIGHT)}, {}, 1.5),
@@ -163,10 +168,11 @@ def place_end(rope: np.ndarray, *, side: float = 0.0, drag_run: float = DRAG_RUN
     ]
 
 
-def cover(rope: np.ndarray) -> list[Keyframe]:
-    """Segment ``cover``: the left gripper lifts the loop strand nearest the end high, carries it
-    over the end and lays it down beyond, so the end lies inside the loop, under its strand."""
-    loop = Loop(rope)
+def cover(rope: np.ndarray, *, loop: Loop | None = None, lift: float = COVER_LIFT) -> list[Keyframe]:
+    """Segment ``cover``: the left gripper lifts the loop strand nearest the end ``lift`` high,
+    carries it over the end and lays it down beyond, so the end lies inside the loop, under its
+    strand. ``loop`` defaults to the rope's first loop (:class:`Loop`)."""
+    loop = Loop(rope) if loop is None else loop
     end = point_at(rope, S_END)
     if loop.contains(end)[0]:
         raise ValueError("the rope's end already lies inside the loop: nothing to cover")
@@ -179,8 +185,8 @@ def cover(rope: np.ndarray) -> list[Keyframe]:
     laid = q + (d + COVER_BEYOND) * out
     return [
         *pick("left", q, n_q, reach=1.5, gap=NARROW),
-        Keyframe({"left": grip_pose(q, n_q, COVER_LIFT)}, {}, 1.0),
-        Keyframe({"left": grip_pose(laid, n_q, COVER_LIFT)}, {}, 1.0),
+        Keyframe({"left": grip_pose(q, n_q, lift)}, {}, 1.0),
+        Keyframe({"left": grip_pose(laid, n_q, lift)}, {}, 1.0),
         Keyframe({"left": grip_pose(laid, n_q, 0.01)}, {}, 1.5, d_safe=0.0),
         Keyframe({}, {"left": OPEN}, 0.4, d_safe=0.0),
         Keyframe({"left": grip_pose(laid, n_q, 0.10)}, {}, 0.6),

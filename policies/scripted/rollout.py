@@ -1,0 +1,75 @@
+"""Choosing a demonstrator's settings by rollout: simulate each candidate in a twin of the scene.
+
+A twin is a second environment of the same task (a small camera: the demonstrators read the rope
+state). From the live state, each candidate's remaining segments run in the twin; the first whose
+run ends in the task's success, still read :data:`SETTLE_STEPS` steps after the last release, is
+the one to execute. By determinism the executed run then ends as its rollout did, provided the
+live data's derived quantities are computed afresh first (``mujoco.mj_forward``), as
+``set_state`` does in the twin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from lfd_env.camera import CameraParams
+from policies.scripted.base import ScriptedDemonstrator
+from policies.scripted.motion import Keyframe
+
+SETTLE_STEPS = 20  # control steps the task must still read success after a rollout's last release
+
+KeyframeFn = Callable[[np.ndarray], list[Keyframe]]
+
+
+class FixedSegments(ScriptedDemonstrator):
+    """Runs given keyframe functions as its segments (a rollout of one candidate)."""
+
+    def __init__(self, env: Any, funcs: Sequence[KeyframeFn], guard_refine: bool) -> None:
+        self.funcs = list(funcs)
+        self.SEGMENTS = tuple(f"seg_{k}" for k in range(len(self.funcs)))
+        self.GUARD_REFINE = guard_refine
+        super().__init__(env)
+
+    def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
+        return self.funcs[k](rope)
+
+
+def ties(twin: Any, state: np.ndarray, funcs: Sequence[KeyframeFn], *, guard_refine: bool) -> bool:
+    """Whether running ``funcs`` as segments from ``state`` in ``twin`` ends in the task's success,
+    still read after :data:`SETTLE_STEPS` more steps."""
+    obs, _ = twin.reset(options={"state": state})
+    pol = FixedSegments(twin, funcs, guard_refine)
+    info: dict = {}
+    try:
+        while True:
+            a = pol.act(obs)
+            if pol.done:
+                break
+            obs, _, _, truncated, info = twin.step(a)
+            if truncated:
+                return False
+    except ValueError:  # a keyframe the arm cannot reach, a feature the rope lacks: not this one
+        return False
+    if not info.get("is_success"):
+        return False
+    for _ in range(SETTLE_STEPS):
+        obs, _, _, _, info = twin.step(pol.act(obs))
+    return bool(info.get("is_success"))
+
+
+def first_that_ties(env: Any, candidates: Sequence[Sequence[KeyframeFn]], *, guard_refine: bool) -> tuple[int, int]:
+    """(index of the first candidate whose segments tie from ``env``'s state, 0 if none; how many
+    were simulated)."""
+    twin = type(env)(obs_mode="state", control_mode=env.control_mode, obs_points=16,
+                     control_hz=1.0 / env.control_dt, camera=CameraParams(32, 24))
+    state = env.get_state()
+    try:
+        for i, funcs in enumerate(candidates):
+            if ties(twin, state, funcs, guard_refine=guard_refine):
+                return i, i + 1
+    finally:
+        twin.close()
+    return 0, len(candidates)
