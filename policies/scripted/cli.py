@@ -26,6 +26,7 @@ DEMONSTRATORS = {
     "FigureEightKnot-v0": "policies.scripted.figure_eight:FigureEightDemonstrator",
     "DoubleOverhandKnot-v0": "policies.scripted.double_overhand:DoubleOverhandDemonstrator",
     "CloveHitch-v0": "policies.scripted.clove_hitch:CloveHitchDemonstrator",
+    "SquareKnot-v0": "policies.scripted.square_knot:SquareKnotDemonstrator",
 }
 
 
@@ -66,7 +67,11 @@ def _record(args: argparse.Namespace) -> int:
     demos, ok = [], 0
     seeds = parse_seeds(args.seeds)
     for seed in seeds:
-        demo, info = record_episode(env, policy, seed, segment_names=getattr(policy, "SEGMENTS", ()))
+        try:
+            demo, info = record_episode(env, policy, seed, segment_names=getattr(policy, "SEGMENTS", ()))
+        except ValueError as e:  # a segment the planner cannot plan (an unreachable pose, a lost feature)
+            print(f"seed {seed}: FAILURE (planning error: {e})", flush=True)
+            continue
         ok += demo.attrs["success"]
         chosen = policy.record_attrs() if hasattr(policy, "record_attrs") else {}
         demo.attrs.update(chosen)
