@@ -27,6 +27,7 @@ DEMO_FILES = {
     "OverhandKnot-v0": "overhand.h5",
     "FigureEightKnot-v0": "figure_eight.h5",
     "DoubleOverhandKnot-v0": "double_overhand.h5",
+    "SquareKnot-v0": "square.h5",
     "CloveHitch-v0": "clove_hitch.h5",
 }
 

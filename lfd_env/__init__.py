@@ -25,6 +25,7 @@ TASKS: dict[str, tuple[str, int]] = {
     "OverhandKnot-v0": ("lfd_env.tasks.knots:OverhandKnotEnv", 600),
     "FigureEightKnot-v0": ("lfd_env.tasks.knots:FigureEightKnotEnv", 700),
     "DoubleOverhandKnot-v0": ("lfd_env.tasks.knots:DoubleOverhandKnotEnv", 700),
+    "SquareKnot-v0": ("lfd_env.tasks.knots:SquareKnotEnv", 800),
     "CloveHitch-v0": ("lfd_env.tasks.clove:CloveHitchEnv", 700),
 }
 

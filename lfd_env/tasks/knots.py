@@ -118,3 +118,10 @@ class DoubleOverhandKnotEnv(KnotEnv):
         "    side by side holds both (``GRASP_STRANDS = 2``), as the cover of both turns needs.")
     TARGET_KNOT = "5_1"
     GRASP_STRANDS = 2
+
+
+class SquareKnotEnv(KnotEnv):
+    __doc__ = (KnotEnv.__doc__ or "").replace(
+        "``TARGET_KNOT``", "a square (reef) knot with its two ends (``square``; a granny, the same\n"
+        "    two half knots of the same hand, reads ``granny`` and is a failure)").replace("TARGET_KNOT", '"square"')
+    TARGET_KNOT = "square"
