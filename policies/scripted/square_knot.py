@@ -69,7 +69,7 @@ from policies.scripted.rope_features import arc_lengths, crossings, frame_at
 PIN_PAST_KNOT = 0.06  # m along the left tail past the knot's last crossing, where the left pins
 PULL = 0.55  # m the right end is pulled along the table ...
 PULL_DIR = np.array([0.3, -1.0, 0.0]) / np.linalg.norm([0.3, -1.0])  # ... this way (right, a little away)
-PULL_LIFT = 0.045  # m above the grasp height while pulling (3 cm: the planner finds no path)
+PULL_LIFT = 0.045  # m above the grasp height while pulling (3 cm: the right arm's IK found the pull unreachable)
 
 # segment 5 (loop2): arc lengths from the first knot's ends (the overhand's loop, shifted)
 CARRY_BEFORE = 0.03  # m along the right tail before the knot, the point carried
@@ -82,7 +82,7 @@ END2_OUT = 0.05  # m outside the loop's right side, where the right end is set d
 END2_HEIGHT = 0.05  # m, carried this high
 
 # segment 7 (cover2)
-COVER2_LIFT = 0.08  # m (the overhand's 0.14 drags the small loop's knot along on 3 of 6 layouts)
+COVER2_LIFT = 0.08  # m (in trials on layouts 0-5 it closed the second half knot on 3, the overhand's 0.14 on 2)
 KNOT_CLEAR = 0.06  # m along the rope: strands this close to the first knot are not lifted
 
 
