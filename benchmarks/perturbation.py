@@ -248,12 +248,12 @@ def combine(sources: Sequence[Path], out: Path) -> list[dict[str, Any]]:
              f"Combined on {now['date']} from the runs listed below (their own tables hold every "
              "trial). Agent: policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped "
              "demonstration; the paper: a real PR2, 5 trials per cell. A knot without a result has no "
-             "task in the suite yet.", "",
+             "run yet.", "",
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures | run |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["run"] is None:
-            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | not in the suite yet | | | {r['paper']} | |  |")
+            lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | not run yet | | | {r['paper']} | |  |")
         else:
             lines.append(_markdown_row(r, str(r["run"])))
     lines += ["", "Runs:", ""]
@@ -342,7 +342,7 @@ def main(args: argparse.Namespace) -> int:
         except ValueError as e:
             raise SystemExit(str(e)) from e
         for r in rows:
-            got = "not in the suite yet" if r["run"] is None else f"{r['successes']}/{r['trials']}"
+            got = "not run yet" if r["run"] is None else f"{r['successes']}/{r['trials']}"
             print(f"{r['task']:24s} d_pert {100 * r['d_pert']:4.0f} cm: {got} (paper {r['paper'] or '-'})")
         print(f"table: {out / 'perturbation.md'}")
         return 0

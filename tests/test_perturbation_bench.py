@@ -176,7 +176,7 @@ def test_combined_table_has_every_knot_in_the_papers_order(tmp_path):
     assert by["SquareKnot-v0", 0.03]["run"] is None and by["SquareKnot-v0", 0.03]["paper"] == "5/5"
     md = (tmp_path / "all" / "perturbation.md").read_text()
     assert "| OverhandKnot-v0 | 3 cm | 3/4 | 75 % |" in md and "| 2 |" in md
-    assert "| SquareKnot-v0 | 3 cm | not in the suite yet |" in md
+    assert "| SquareKnot-v0 | 3 cm | not run yet |" in md
     assert "](../clove/perturbation.md)" in md and "cpu-x" in md
     # each run states what the agent was given: the clove's run a denser cloud, the other the defaults
     assert "4096 points; 2 cm voxels, voxels holding under 0.3 x the median count dropped" in md
