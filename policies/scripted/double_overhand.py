@@ -30,12 +30,11 @@ drags the whole coil along; a shorter one lets the end spring back out of the in
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
-from policies.scripted.base import READY, ScriptedDemonstrator
+from policies.scripted.base import READY
 from policies.scripted.motion import Keyframe
-from policies.scripted.rollout import first_that_ties
+from policies.scripted.rollout import ChoosingDemonstrator
 from policies.scripted.overhand import (
     OPEN,
     S_END,
@@ -145,7 +144,7 @@ CANDIDATES: tuple[tuple[float, tuple[float, float]], ...] = tuple(
     (s_coil, cover) for s_coil in (S_COIL, 0.17) for cover in ((COVER_LIFT, COVER_BEYOND), (COVER_LIFT, 0.12), (0.05, 0.16)))
 
 
-class DoubleOverhandDemonstrator(ScriptedDemonstrator):
+class DoubleOverhandDemonstrator(ChoosingDemonstrator):
     """Ties a double overhand knot in three segments: loop, coil, cover (see the module).
 
     Args:
@@ -163,39 +162,15 @@ class DoubleOverhandDemonstrator(ScriptedDemonstrator):
     SEGMENTS = ("loop", "coil", "cover")
     GUARD_REFINE = True
 
-    def __init__(self, env, choose_by_rollout: bool = True) -> None:
-        self.choose_by_rollout = choose_by_rollout
-        super().__init__(env)
-
-    def reset(self, seed: int | None = None) -> None:
-        super().reset(seed)
-        self.chosen: int | None = None
-        self.rollouts = 0
-
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
         if k == 0:
             return make_loop(rope)
         if self.chosen is None:
             if self.choose_by_rollout:
-                # the twin starts from the state with its derived quantities computed afresh
-                # (set_state runs mj_forward); after a step they lag one physics step behind, so
-                # compute them here too, and read the rope again, or the two runs part ways
-                mujoco.mj_forward(self.env.model, self.env.data)
-                rope = self.env.physics.rope_vertices().astype(np.float32).astype(float)
-                self.chosen = self._choose()
+                rope = self.choose([[lambda r, s=s_coil: coil(r, s), lambda r, a=lift, b=beyond: cover_both(r, a, b)]
+                                    for s_coil, (lift, beyond) in CANDIDATES])
             else:
                 self.chosen = 0
         s_coil, (lift, beyond) = CANDIDATES[self.chosen]
         return coil(rope, s_coil) if k == 1 else cover_both(rope, lift, beyond)
-
-    def record_attrs(self) -> dict[str, int]:
-        """What the demonstrator chose, for the demonstration file (``lfd-demos record``)."""
-        return {"candidate": -1 if self.chosen is None else int(self.chosen), "rollouts": int(self.rollouts)}
-
-    def _choose(self) -> int:
-        """Index of the first candidate whose simulated coil and cover tie the knot (0 if none)."""
-        i, n = first_that_ties(self.env, [[lambda r, s=s_coil: coil(r, s), lambda r, a=lift, b=beyond: cover_both(r, a, b)]
-                                          for s_coil, (lift, beyond) in CANDIDATES], guard_refine=self.GUARD_REFINE)
-        self.rollouts += n
-        return i

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from lfd_env.camera import CameraParams
@@ -73,3 +74,42 @@ def first_that_ties(env: Any, candidates: Sequence[Sequence[KeyframeFn]], *, gua
     finally:
         twin.close()
     return 0, len(candidates)
+
+
+class ChoosingDemonstrator(ScriptedDemonstrator):
+    """Base of demonstrators that choose their settings by rollout (:meth:`choose`).
+
+    Args:
+        env: the task's environment (``obs_mode="state"``).
+        choose_by_rollout: whether to choose by rollout; False runs the first setting open loop.
+
+    Attributes:
+        chosen: index of the candidate executed (None before the choice).
+        rollouts: how many candidate rollouts were simulated.
+    """
+
+    def __init__(self, env: Any, choose_by_rollout: bool = True) -> None:
+        self.choose_by_rollout = choose_by_rollout
+        super().__init__(env)
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        self.chosen: int | None = None
+        self.rollouts = 0
+
+    def choose(self, candidates: Sequence[Sequence[KeyframeFn]]) -> np.ndarray:
+        """Set :attr:`chosen` to the first of ``candidates`` (each the keyframe functions of the
+        remaining segments) that ties from the live state, 0 if none. Returns the rope read
+        afresh, to plan the next segment from."""
+        # the twin starts from the state with its derived quantities computed afresh (set_state
+        # runs mj_forward); after a step they lag one physics step behind, so compute them here
+        # too, and read the rope again, or the two runs part ways
+        mujoco.mj_forward(self.env.model, self.env.data)
+        rope = self.env.physics.rope_vertices().astype(np.float32).astype(float)
+        self.chosen, n = first_that_ties(self.env, candidates, guard_refine=self.GUARD_REFINE)
+        self.rollouts += n
+        return rope
+
+    def record_attrs(self) -> dict[str, int]:
+        """What the demonstrator chose, for the demonstration file (``lfd-demos record``)."""
+        return {"candidate": -1 if self.chosen is None else int(self.chosen), "rollouts": int(self.rollouts)}
