@@ -75,8 +75,8 @@ PULL = 0.55  # m the right end is pulled along the table ...
 PULL_DIR = np.array([0.3, -1.0, 0.0]) / np.linalg.norm([0.3, -1.0])  # ... this way (right, a little away)
 PULL_LIFT = 0.045  # m above the grasp height while pulling (3 cm: the right arm's IK found the pull unreachable)
 BACK_LIFT = 0.01  # m above the grasp height while the left drags the pin back
-END_CLEAR = 0.5 * NARROW  # m: a strand lying over other rope this close to the end's grasp point (within the open pads) ...
-RAISED = 0.01  # m (a strand this much higher than the end lies over other rope)
+RAISED = 0.01  # m: a strand this much higher than the end lies over other rope
+END_CLEAR = 0.5 * NARROW  # m: such a strand this close to the end's grasp (within the pads) ...
 END_SEARCH = (0.0, 0.01, 0.02, 0.03, 0.04)  # ... and the end is taken where it is clearest of these ...
 END_SHIFT = 0.01  # ... with the tool point moved up to this far from the nearest strand
 FOREIGN_APART = 0.08  # m along the rope: vertices farther than this from a point are other strands
@@ -129,10 +129,9 @@ def end_grasp(rope: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     At :data:`S_END`, unless a strand lying over other rope passes within :data:`END_CLEAR` of
     the tool point there (the overhand's cover strand can pass over the end: on seeded layouts
     6, 9 and 16, 1.7-2.4 cm away, the pads closed on it, and the pull dragged the knot apart).
-    Then at the point of :data:`END_SEARCH`
-    clearest of other strands on the table, with the tool point moved away from the nearest by up
-    to :data:`END_SHIFT` (half the clearance at most), so that the end is the rope nearest the
-    closing pads.
+    Then at the point of :data:`END_SEARCH` clearest of other strands on the table, with the tool
+    point moved away from the nearest by up to :data:`END_SHIFT` (half the clearance at most), so
+    that the end is the rope nearest the closing pads.
     """
     if strand_over(rope, S_END) >= END_CLEAR:
         end, _, n_e = frame_at(rope, S_END)
@@ -152,13 +151,12 @@ def tighten(rope: np.ndarray, pull: float = PULL, back: float = 0.0) -> list[Key
     only ``pull - back`` and the left drags the pin ``back`` the other way (where the full pull
     is out of the right arm's reach)."""
     _, hi = knot_span(rope)
-    d = PULL_DIR
     pin, _, n_pin = frame_at(rope, hi + PIN_PAST_KNOT)
     end, n_e = end_grasp(rope)
-    target = end + (pull - back) * d
-    pull_to = {"right": grip_pose(target, d, PULL_LIFT)}
+    target = end + (pull - back) * PULL_DIR
+    pull_to = {"right": grip_pose(target, PULL_DIR, PULL_LIFT)}
     if back > 0:
-        pull_to["left"] = grip_pose(pin - back * d, n_pin, BACK_LIFT)
+        pull_to["left"] = grip_pose(pin - back * PULL_DIR, n_pin, BACK_LIFT)
     return [
         Keyframe({"left": grip_pose(pin, n_pin, 0.08), "right": grip_pose(end, n_e, 0.08)},
                  {"left": OPEN, "right": NARROW}, 2.5),
@@ -166,9 +164,9 @@ def tighten(rope: np.ndarray, pull: float = PULL, back: float = 0.0) -> list[Key
         Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.4, d_safe=0.0),
         Keyframe({"right": grip_pose(end, n_e, PULL_LIFT)}, {}, 0.5),
         Keyframe(pull_to, {}, 2.5),
-        Keyframe({"right": grip_pose(target, d, 0.005)}, {}, 0.5, d_safe=0.0),
+        Keyframe({"right": grip_pose(target, PULL_DIR, 0.005)}, {}, 0.5, d_safe=0.0),
         Keyframe({}, {"right": OPEN}, 0.4, d_safe=0.0),
-        Keyframe({"right": grip_pose(target, d, 0.10)}, {}, 0.6),
+        Keyframe({"right": grip_pose(target, PULL_DIR, 0.10)}, {}, 0.6),
         Keyframe({}, {"left": OPEN}, 0.4),
         Keyframe(dict(READY), {}, 1.5),
     ]
