@@ -12,8 +12,8 @@ from lfd_env.camera import CameraParams
 from policies.scripted.overhand import S_END, TABLE_Z
 from policies.scripted.square_knot import (
     CANDIDATES,
-    PULL_DIR,
     END_CLEAR,
+    PULL_DIR,
     SquareKnotDemonstrator,
     TailsLoop,
     end_grasp,
