@@ -32,13 +32,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"comma-separated sections ({','.join(SECTIONS)})")
     s.add_argument("--quick", action="store_true", help="fewer repetitions (smoke test)")
     s.set_defaults(func=_speed)
-    from benchmarks import divergence, noise, perturbation, soak, tie
+    from benchmarks import divergence, noise, perturbation, select_demo, soak, tie
 
     tie.add_parser(sub)
     perturbation.add_parser(sub)
     divergence.add_parser(sub)
     noise.add_parser(sub)
     soak.add_parser(sub)
+    select_demo.add_parser(sub)
     return p
 
 
