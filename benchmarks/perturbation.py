@@ -189,6 +189,7 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
     meta.write_json(out / "perturbation.json", {"meta": header, "notes": list(notes), "trials_per_cell": trials,
                                                "base_seed": seed, "input": inp, "cells": rows,
                                                "failure_analysis": segments.failure_summary(results, tasks, distances),
+                                               "trajopt": segments.trajopt_summary(results, tasks, distances),
                                                "trials": sorted(
                                                    results, key=lambda r: (r["task"], r["perturb"], r["trial"]))})
     lines = ["# Perturbation benchmark (the paper's Table 1)", "", meta.header_markdown(header), "",
@@ -201,7 +202,7 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures |",
              "|---|---|---|---|---|---|---|"]
     lines += [_markdown_row(r) for r in rows]
-    lines += ["", *segments.where_tables(results, tasks, distances)]
+    lines += ["", *segments.where_tables(results, tasks, distances), *segments.trajopt_tables(results, tasks, distances)]
     results_io.write_text(out / "perturbation.md", "\n".join(lines).rstrip("\n") + "\n")
     _plot(rows, tasks, out / "perturbation.png")
 

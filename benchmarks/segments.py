@@ -16,6 +16,8 @@ segment the episode started, with
   straight up); the first entry also has ``topo_start`` / ``demo_topo_start``;
 * ``grasps``, ``misses``, ``releases``, ``slips``: the grasp events during the segment;
 * ``status``, ``pos_err``, ``rot_err``: its plan's trajopt status and largest pose errors;
+  ``contact_pos_err``, ``contact_rot_err``: the largest at the steps where a planned arm acts
+  (gripper closed or changing; :func:`policies.lfd.agent.contact_steps`);
 * ``start_step``, ``steps``, ``complete`` (False: the episode ended before the segment did).
 
 :func:`first_failure` names the first segment that went wrong and the kind; :func:`where_tables`
@@ -280,7 +282,9 @@ class SegmentRecorder:
                    "demo_topo_end": signature(ref_end) if ref_end is not None else None,
                    **{EVENTS[e]: int(st["events"][e]) for e in EVENTS},
                    "status": d.get("trajopt_status"), "pos_err": _r(d.get("max_pos_error"), 6),
-                   "rot_err": _r(d.get("max_rot_error"), 4)}
+                   "rot_err": _r(d.get("max_rot_error"), 4),
+                   "contact_pos_err": _r(d.get("contact_pos_error"), 6),
+                   "contact_rot_err": _r(d.get("contact_rot_error"), 4)}
             if k == 0:
                 rec["topo_start"] = signature(st["rope"])
                 rec["demo_topo_start"] = signature(refs[0])
@@ -457,6 +461,69 @@ def where_tables(results: list[dict[str, Any]], tasks: Sequence[str], distances:
             lines += ["", "Topology failures: " + "; ".join(f"{k} ({v})" for k, v in topo.most_common()) + "."]
         lines.append("")
     return lines
+
+
+#: Tolerances at the steps where an arm acts on the rope (:func:`trajopt_tables`): the tool frame
+#: lies between the fingertips, so a position error under the rope's radius (6 mm) keeps the rope
+#: between the fingers, and a rotation about the tool frame of 0.1 rad moves the finger roots
+#: (about 5 cm behind it) by 5 mm, within the 8 cm opening. The planner's own tolerances (5 mm,
+#: 0.02 rad at every step) are the ``ok`` status.
+CONTACT_POS_TOL = 0.005
+CONTACT_ROT_TOL = 0.1
+
+
+def _reached_where_acting(d: dict[str, Any]) -> bool | None:
+    if "contact_pos_error" not in d:
+        return None  # stored before the contact errors were
+    return d["trajopt_status"] != "collision" and d["contact_pos_error"] <= CONTACT_POS_TOL \
+        and d["contact_rot_error"] <= CONTACT_ROT_TOL
+
+
+def trajopt_summary(results: list[dict[str, Any]], tasks: Sequence[str], distances: Sequence[float]) -> list[dict]:
+    """Per (task, distance): the planned segments' trajopt statuses, how many reached their warped
+    poses within :data:`CONTACT_POS_TOL`/:data:`CONTACT_ROT_TOL` where an arm acts, and the
+    median and 90th percentile of the largest rotation error, at every step and where acting."""
+    rows = []
+    for t in tasks:
+        for d in distances:
+            decs = [x for r in _cell(results, t, d) for x in r.get("decisions", []) if not x["done"]]
+            status = Counter(x["trajopt_status"] for x in decs)
+            reached = [_reached_where_acting(x) for x in decs]
+            known = [x for x in reached if x is not None]
+            rot = [x["max_rot_error"] for x in decs]
+            crot = [x["contact_rot_error"] for x in decs if "contact_rot_error" in x]
+            q = (lambda v, p: float(np.percentile(v, p)) if v else None)
+            rows.append({"task": t, "d_pert": d, "segments": len(decs), "status": dict(status),
+                         "reached_where_acting": sum(known), "with_contact_errors": len(known),
+                         "rot_err_median": q(rot, 50), "rot_err_p90": q(rot, 90),
+                         "contact_rot_err_median": q(crot, 50), "contact_rot_err_p90": q(crot, 90)})
+    return rows
+
+
+def trajopt_tables(results: list[dict[str, Any]], tasks: Sequence[str], distances: Sequence[float]) -> list[str]:
+    """Markdown lines: the trajectory optimisation section of ``perturbation.md``."""
+    from policies.trajopt.result import STATUSES
+
+    lines = ["## Trajectory optimisation", "",
+             "Every planned segment's trajopt status (`ok`: every optimised step within 5 mm and 0.02 rad of "
+             "its warped pose, safely), and how many reached their warped poses where an arm acts on the "
+             f"rope (gripper closed or changing) within {1000 * CONTACT_POS_TOL:.0f} mm and "
+             f"{CONTACT_ROT_TOL:g} rad (`benchmarks.segments.CONTACT_ROT_TOL` says why). Rotation errors: "
+             "the largest per segment, median / 90th percentile, in degrees.", "",
+             "| task | d_pert | segments | " + " | ".join(STATUSES) + " | reached where acting | "
+             "rotation error, all steps | rotation error, acting steps |",
+             "|---|---|---|" + "---|" * len(STATUSES) + "---|---|---|"]
+    deg = (lambda v: "-" if v is None else f"{math.degrees(v):.1f}")
+    for r in trajopt_summary(results, tasks, distances):
+        if not r["segments"]:
+            continue
+        reach = (f"{r['reached_where_acting']}/{r['with_contact_errors']}" if r["with_contact_errors"]
+                 else "not recorded")
+        lines.append(f"| {r['task']} | {100 * r['d_pert']:.0f} cm | {r['segments']} | "
+                     + " | ".join(str(r["status"].get(s, 0)) for s in STATUSES)
+                     + f" | {reach} | {deg(r['rot_err_median'])} / {deg(r['rot_err_p90'])} | "
+                     f"{deg(r['contact_rot_err_median'])} / {deg(r['contact_rot_err_p90'])} |")
+    return lines + [""]
 
 
 # ---- pictures ----------------------------------------------------------------------------------

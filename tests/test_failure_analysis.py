@@ -215,3 +215,32 @@ def test_a_real_episode_records_its_segments():
     assert segs[1]["start_step"] == segs[0]["steps"]
     assert res["success"] and first_failure(res) is None
     assert len(json.dumps(segs)) < 3000  # compact: no vertex arrays
+
+
+def test_contact_steps_are_where_a_gripper_holds_or_changes():
+    from policies.lfd.agent import contact_steps
+
+    g = np.array([[0.08, 0.08], [0.08, 0.08], [0.0, 0.08], [0.0, 0.08], [0.08, 0.08], [0.08, 0.08]])
+    acts = contact_steps(g)
+    assert acts[:, 0].tolist() == [False, True, True, True, True, False]  # closing at 1-2, open again at 3-4
+    assert not acts[:, 1].any()
+
+
+def test_trajopt_table_counts_statuses_and_reached_where_acting():
+    def dec(status, rot, crot=None):
+        d = {"done": False, "trajopt_status": status, "max_pos_error": 1e-5, "max_rot_error": rot}
+        if crot is not None:
+            d.update(contact_pos_error=1e-5, contact_rot_error=crot)
+        return d
+
+    results = [{"task": TASK, "perturb": 0.03, "trial": 0, "success": True,
+                "decisions": [dec("ok", 0.01, 0.01), dec("not_converged", 0.4, 0.05), {"done": True}]},
+               {"task": TASK, "perturb": 0.03, "trial": 1, "success": False,
+                "decisions": [dec("unreachable", 0.3, 0.3)]},
+               {"task": TASK, "perturb": 0.10, "trial": 0, "success": False, "decisions": [dec("ok", 0.0)]}]
+    rows = segments.trajopt_summary(results, [TASK], [0.03, 0.10])
+    assert rows[0]["status"] == {"ok": 1, "not_converged": 1, "unreachable": 1}
+    assert (rows[0]["reached_where_acting"], rows[0]["with_contact_errors"]) == (2, 3)
+    md = "\n".join(segments.trajopt_tables(results, [TASK], [0.03, 0.10]))
+    assert f"| {TASK} | 3 cm | 3 | 1 | 1 | 1 | 0 | 2/3 |" in md
+    assert f"| {TASK} | 10 cm | 1 | 1 | 0 | 0 | 0 | not recorded |" in md  # stored before the contact errors

@@ -92,7 +92,13 @@ class AgentSettings:
 
 @dataclass
 class SegmentDecision:
-    """What the agent decided at one look, for benchmarks."""
+    """What the agent decided at one look, for benchmarks.
+
+    ``max_pos_error``/``max_rot_error``: the plan's largest pose errors over every optimised step;
+    ``contact_pos_error``/``contact_rot_error``: over the steps where a planned arm acts on the
+    object (its gripper closed, or its command changing there: see :func:`contact_steps`), the
+    steps that place grasps, held parts and releases.
+    """
 
     index: int
     demo: int
@@ -107,6 +113,8 @@ class SegmentDecision:
     max_rot_error: float
     steps: int
     done: bool = False
+    contact_pos_error: float = 0.0
+    contact_rot_error: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly copy."""
@@ -244,13 +252,13 @@ class TrajectoryTransferAgent:
         reg = tps_rpm_bij(x, y, self._transfer_settings)
         poses = warp_poses(reg.f, seg.tool_poses)
         t1 = time.perf_counter()
-        joints, report = self._optimise(seg, poses, observation)
+        joints, report, contact = self._optimise(seg, poses, observation)
         t2 = time.perf_counter()
         self.log.append(SegmentDecision(
             index=len(self.log), demo=demo, segment=k, segment_name=seg.name, cost=cost, n_points=len(y),
             registration_time=t1 - t0, trajopt_time=t2 - t1, trajopt_status=report.status,
             max_pos_error=float(np.max(report.pos_err)), max_rot_error=float(np.max(report.rot_err)),
-            steps=len(joints)))
+            steps=len(joints), contact_pos_error=contact[0], contact_rot_error=contact[1]))
         self._plan = joints
         self.plans.append(joints)
         self.warped.append(poses)
@@ -264,7 +272,8 @@ class TrajectoryTransferAgent:
                                         0.0, 0.0, 0, done=True))
 
     def _optimise(self, seg: Segment, poses: np.ndarray, observation: dict[str, np.ndarray]):
-        """Joint targets (T, 16) following the warped poses, and the trajopt report."""
+        """Joint targets (T, 16) following the warped poses, the trajopt report, and its largest
+        (position, rotation) errors at the steps where a planned arm acts."""
         s = self.settings
         T = seg.steps
         knots = _knot_steps(seg.gripper, T, s.trajopt_steps)
@@ -285,7 +294,10 @@ class TrajectoryTransferAgent:
                 fade = np.clip(1.0 - np.arange(T) / IDLE_BLEND_STEPS, 0.0, 1.0)[:, None]
                 joints[:, cols[arm]] = seg.joints[:, cols[arm]] + fade * offset
         joints[:, 7], joints[:, 15] = seg.gripper[:, 0], seg.gripper[:, 1]
-        return joints, res.report
+        acts = contact_steps(seg.gripper)[knots][:, [robot.ARMS.index(a) for a in arms]]
+        contact = (float(np.max(res.report.pos_err[acts], initial=0.0)),
+                   float(np.max(res.report.rot_err[acts], initial=0.0)))
+        return joints, res.report, contact
 
     def _robot_qpos(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """A full configuration from the robot's own readings (no object state)."""
@@ -313,6 +325,17 @@ def acting_arms(gripper: np.ndarray) -> tuple[str, ...]:
     closed = np.asarray(gripper) < robot.GRIPPER_CLOSED_BELOW
     arms = tuple(a for k, a in enumerate(robot.ARMS) if closed[:, k].any())
     return arms or tuple(robot.ARMS)
+
+
+def contact_steps(gripper: np.ndarray) -> np.ndarray:
+    """(T, 2) [left, right]: the steps where an arm acts on the object: its gripper command (T, 2)
+    is closed, or changes between this step and the next or the previous (grasp and release)."""
+    g = np.asarray(gripper)
+    out = g < robot.GRIPPER_CLOSED_BELOW
+    change = np.diff(g, axis=0) != 0
+    out[:-1] |= change
+    out[1:] |= change
+    return out
 
 
 def interpolate_joints(q_knots: np.ndarray, knots: np.ndarray, T: int, demo: np.ndarray | None = None) -> np.ndarray:
