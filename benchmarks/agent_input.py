@@ -28,13 +28,13 @@ STORED_VOXEL = 0.02
 def agent_input(obs_points: int | None = None, voxel_min_fraction: float = 0.0,
                 voxel: float | None = None, interpolation: str | None = None,
                 policy: str = "agent", obs_sampling: str = "stride", agent: dict[str, Any] | None = None,
-                demos_dir: str | None = None) -> dict[str, Any]:
+                demos_dir: str | None = None, rope: dict[str, Any] | None = None) -> dict[str, Any]:
     """What the agent is given: the observed cloud's size (``None``: the task's) and how it is
     sampled (the env's ``obs_sampling``), the agent's voxel size (m), its ``voxel_min_fraction``
     and its joint ``interpolation`` (``None``: the agent's defaults), further
     :class:`policies.lfd.AgentSettings` in ``agent``; the folder of the demonstration files
-    (``None``: the shipped ones); and which ``policy`` acts (see :data:`POLICIES`). Stored with
-    every trial."""
+    (``None``: the shipped ones); the env's ``rope`` option (``None``: the task's rope); and which
+    ``policy`` acts (see :data:`POLICIES`). Stored with every trial."""
     from lfd_env.camera import SAMPLING_MODES
 
     if obs_sampling not in SAMPLING_MODES:
@@ -63,6 +63,12 @@ def agent_input(obs_points: int | None = None, voxel_min_fraction: float = 0.0,
         out["agent"] = {k: (list(x) if isinstance(x, tuple) else x) for k, x in sorted(agent.items())}
     if demos_dir is not None:
         out["demos_dir"] = str(demos_dir)
+    if rope is not None:
+        from lfd_env.env import rope_params
+        from lfd_env.tasks.knots import KnotEnv
+
+        rope_params(KnotEnv, rope)  # checked here, before any trial runs
+        out["rope"] = dict(sorted(rope.items()))
     return out
 
 
@@ -84,6 +90,7 @@ def describe_input(inp: dict[str, Any]) -> str:
     keep = (f"voxels holding under {frac:g} x the median count dropped" if frac > 0 else "every voxel kept")
     extra = "".join(f"; {k} {v}" for k, v in (inp.get("agent") or {}).items())
     demos = f"; demonstrations from {inp['demos_dir']}" if inp.get("demos_dir") else ""
+    demos += "".join(f"; rope {k} {v}" for k, v in (inp.get("rope") or {}).items())
     return (f"observed cloud: {pts}, {inp['obs_sampling']} sampling; {100 * inp['voxel']:g} cm voxels, {keep}; "
             f"{inp['interpolation']} joint interpolation{extra}{demos}")
 
@@ -111,6 +118,9 @@ def add_input_arguments(p: argparse.ArgumentParser) -> None:
                    help='more agent settings, e.g. \'{"plan_arms": "acting", "voxel_anchor": "cloud"}\'')
     p.add_argument("--demos-dir", default=None, metavar="DIR",
                    help="take each task's demonstration file (same name as the shipped one) from DIR")
+    p.add_argument("--rope", type=_json_object, default=None, metavar="JSON",
+                   help='the env\'s rope option, e.g. \'{"rolling_friction": 0}\' (the free-rolling rope of the '
+                        'demonstrations recorded before session 19; give their files with --demos-dir)')
 
 
 def _json_object(text: str) -> dict[str, Any]:
@@ -128,4 +138,5 @@ def _json_object(text: str) -> dict[str, Any]:
 def input_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """:func:`agent_input` from the arguments :func:`add_input_arguments` adds."""
     return agent_input(args.obs_points, args.voxel_min_fraction, args.voxel, args.interpolation, args.policy,
-                       obs_sampling=args.obs_sampling, agent=args.agent_kwargs, demos_dir=args.demos_dir)
+                       obs_sampling=args.obs_sampling, agent=args.agent_kwargs, demos_dir=args.demos_dir,
+                       rope=args.rope)

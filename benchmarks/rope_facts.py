@@ -59,10 +59,12 @@ SETTLE_AFTER_DRAG = 1.0  # s simulated after the handle lets go
 
 @dataclass(frozen=True)
 class Variant:
-    """A set of MuJoCo ``<option>`` values (``MjModel.opt`` field name -> value)."""
+    """A set of MuJoCo ``<option>`` values (``MjModel.opt`` field name -> value), and of the env's
+    ``rope`` option (:class:`lfd_env.rope.RopeParams` fields replaced)."""
 
     name: str
     options: dict[str, Any] = field(default_factory=dict)
+    rope: dict[str, Any] = field(default_factory=dict)
 
     def xml_attrs(self) -> str:
         """The options as MJCF ``<option>`` attributes."""
@@ -80,6 +82,9 @@ PYRAMIDAL = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
 #: The measured variants: today's scene first (it is the reference for speed).
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("today", {"cone": PYRAMIDAL, "impratio": 1.0, "noslip_iterations": 0}),
+    Variant("free_rolling", {"cone": PYRAMIDAL, "impratio": 1.0, "noslip_iterations": 0}, {"rolling_friction": 0.0}),
+    Variant("free_rolling_elliptic_impratio10", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 0},
+            {"rolling_friction": 0.0}),
     Variant("elliptic_impratio10", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 0}),
     Variant("elliptic_impratio100", {"cone": ELLIPTIC, "impratio": 100.0, "noslip_iterations": 0}),
     Variant("elliptic_impratio10_noslip3", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 3}),
@@ -98,8 +103,9 @@ DEFAULT_TASKS = ("OverhandKnot-v0", "CloveHitch-v0")
 
 # ---- the environment and its variants ------------------------------------------------------------
 def make_env(task: str = "OverhandKnot-v0", variant: str | Variant = "today") -> Any:
-    """The task's environment (``env.unwrapped``) with ``variant``'s options applied."""
-    env = gym.make(task, disable_env_checker=True).unwrapped
+    """The task's environment (``env.unwrapped``) with ``variant``'s rope and options applied."""
+    v = _variant(variant)
+    env = gym.make(task, disable_env_checker=True, **({"rope": v.rope} if v.rope else {})).unwrapped
     apply_variant(env, variant)
     return env
 

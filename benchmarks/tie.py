@@ -24,6 +24,7 @@ import lfd_env
 from benchmarks import args as argtypes
 from benchmarks.agent_input import POLICIES, add_input_arguments, describe_input, input_from_args
 from lfd_env.demos import load_demos
+from lfd_env.demos.format import check_library
 from lfd_env.paths import asset_path
 from lfd_env.video import DEFAULT_VIEW_SIZE, VideoFrames, frame_interval
 from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
@@ -69,7 +70,7 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
                 voxel_min_fraction: float = 0.0, voxel: float | None = None,
                 interpolation: str | None = None, policy: str = "agent", obs_sampling: str = "stride",
                 agent: dict[str, Any] | None = None, demos_dir: str | None = None,
-                frame_steps: Collection[int] | None = None) -> dict[str, Any]:
+                frame_steps: Collection[int] | None = None, rope: dict[str, Any] | None = None) -> dict[str, Any]:
     """One episode of the agent from demo ``demo``'s start state perturbed by ``perturb`` m.
 
     ``obs_points``: points in the observed cloud (default: the task's); ``voxel`` (``None``: the
@@ -79,7 +80,9 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     blind (:class:`policies.replay.OpenLoopReplay`; the agent's settings then do not apply).
     ``obs_sampling``: the env's (see :class:`lfd_env.env.LfdEnv`); ``agent``: more
     :class:`policies.lfd.AgentSettings`; ``demos_dir``: take the demonstration file of the same
-    name as ``demos`` from this folder instead.
+    name as ``demos`` from this folder instead; ``rope``: the env's ``rope`` option (fields of
+    :class:`lfd_env.rope.RopeParams` replaced, e.g. ``{"rolling_friction": 0}`` for the rope
+    before session 19).
     Video frames (:class:`lfd_env.video.VideoFrames`, the ``camera_views`` side by side): one
     every ``frame_every`` control steps, or, given ``video_fps``, every
     :func:`lfd_env.video.frame_interval` steps for that rate; none if both are 0 / ``None``.
@@ -104,7 +107,10 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     lib = load_demos(demos, task)
     kwargs = {"obs_sampling": obs_sampling} if obs_points is None else {"obs_points": obs_points,
                                                                        "obs_sampling": obs_sampling}
+    if rope is not None:
+        kwargs["rope"] = dict(rope)
     env = gym.make(task, disable_env_checker=True, **kwargs).unwrapped
+    check_library(lib, env)  # recorded with this env's rope (and its task, state size, action space)
     t0 = time.perf_counter()
     options: dict[str, Any] = {"state": lib.demos[demo].segments[0].state}
     if perturb > 0:

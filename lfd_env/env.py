@@ -61,6 +61,34 @@ def _render_modes() -> list[str]:
     return ["rgb_array", "human"] if has_display() else ["rgb_array"]
 
 
+def rope_params(env: Any, overrides: dict[str, Any]) -> Any:
+    """The task's (``env``: an env or its class) :class:`lfd_env.rope.RopeParams` with the fields in ``overrides`` replaced.
+
+    Raises:
+        ValueError: the task has no rope, ``overrides`` is not a mapping, names an unknown field,
+            or gives a value that is not a finite non-negative number.
+    """
+    from dataclasses import fields, replace
+
+    cls = env if isinstance(env, type) else type(env)
+    base = getattr(cls, "ROPE", None)
+    if base is None:
+        raise ValueError(f"{cls.__name__} has no rope: the rope option does not apply")
+    if not isinstance(overrides, dict):
+        raise ValueError(f"rope must be a dict of RopeParams fields, got {overrides!r}")
+    known = {f.name for f in fields(base)} - {"rgba"}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ValueError(f"unknown rope parameter(s) {unknown}; known: {sorted(known)}")
+    for k, v in overrides.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) or v < 0:
+            raise ValueError(f"rope parameter {k} must be a finite number >= 0, got {v!r}")
+    out = replace(base, **{k: (int(v) if k == "vertices" else float(v)) for k, v in overrides.items()})
+    if out.vertices < 2 or out.length <= 0 or out.radius <= 0 or out.mass <= 0:
+        raise ValueError(f"rope needs at least 2 vertices and a positive length, radius and mass, got {out}")
+    return out
+
+
 class LfdEnv(gym.Env):
     """Base class of lfd-env tasks (see a task's docstring for its specifics).
 
@@ -89,7 +117,7 @@ class LfdEnv(gym.Env):
     def __init__(self, *, obs_mode: str = "pointcloud", control_mode: str = "pd_joint_pos",
                  render_mode: str | None = None, obs_points: int = 1024, control_hz: float = 10.0,
                  camera: CameraParams | None = None, render_size: tuple[int, int] = (640, 480),
-                 obs_sampling: str = "stride") -> None:
+                 obs_sampling: str = "stride", rope: dict[str, Any] | None = None) -> None:
         if obs_mode not in self.SUPPORTED_OBS_MODES:
             raise ValueError(f"unknown obs_mode {obs_mode!r}; supported: {self.SUPPORTED_OBS_MODES}")
         if control_mode not in self.SUPPORTED_CONTROL_MODES:
@@ -101,7 +129,9 @@ class LfdEnv(gym.Env):
             raise ValueError(f"unknown render_mode {render_mode!r}; supported: {self.metadata['render_modes']}")
         self._init_kwargs = dict(obs_mode=obs_mode, control_mode=control_mode, render_mode=render_mode,
                                  obs_points=obs_points, control_hz=control_hz, camera=camera, render_size=render_size,
-                                 obs_sampling=obs_sampling)
+                                 obs_sampling=obs_sampling, rope=rope)
+        if rope is not None:
+            self.ROPE = rope_params(self, rope)
         if obs_sampling not in SAMPLING_MODES:
             raise ValueError(f"unknown obs_sampling {obs_sampling!r}; supported: {SAMPLING_MODES}")
         self.obs_sampling = obs_sampling

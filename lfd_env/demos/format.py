@@ -152,11 +152,34 @@ def save_demos(path: str | Path, task_id: str, demos: list[Demonstration],
     return path
 
 
+#: The rope of files written before the rope's parameters were stored with them (session 19):
+#: MuJoCo 4's free-rolling rod (no rolling friction).
+LEGACY_ROPE = {"rolling_friction": 0.0}
+
+
+def recorded_rope(library: DemoLibrary) -> dict[str, Any]:
+    """The rope parameters ``library`` was recorded with (the file's ``rope`` attribute; for older
+    files :data:`LEGACY_ROPE`): pass them as the env's ``rope`` option to replay it."""
+    rope = library.attrs.get("rope")
+    return dict(rope) if isinstance(rope, dict) else dict(LEGACY_ROPE)
+
+
+def rope_mismatch(library: DemoLibrary, env: Any) -> str | None:
+    """Which recorded rope parameters differ from ``env``'s rope (None if none, or no rope)."""
+    rope = getattr(getattr(env, "spec_scene", None), "rope", None)
+    if rope is None:
+        return None
+    diff = [f"{k} {v:g} (the env's: {getattr(rope, k):g})" for k, v in recorded_rope(library).items()
+            if hasattr(rope, k) and not np.isclose(float(v), float(getattr(rope, k)), rtol=0, atol=1e-12)]
+    return ", ".join(diff) or None
+
+
 def check_library(library: DemoLibrary, env: Any = None, task_id: str | None = None) -> DemoLibrary:
     """Check that ``library`` holds data for ``task_id`` and ``env`` (either may be omitted; the
-    task defaults to ``env``'s registered id): the file's recorded task id, every stored state
-    vector's length against ``env.state_size()``, and every recorded action finite and within the
-    action space (``env.action_space``'s bounds, else [-1, 1]). Returns ``library``.
+    task defaults to ``env``'s registered id): the file's recorded task id, the rope it was
+    recorded with against ``env``'s (:func:`rope_mismatch`), every stored state vector's length
+    against ``env.state_size()``, and every recorded action finite and within the action space
+    (``env.action_space``'s bounds, else [-1, 1]). Returns ``library``.
 
     Raises:
         DemoFileError: naming the file, the demonstration, the segment and the problem.
@@ -167,6 +190,9 @@ def check_library(library: DemoLibrary, env: Any = None, task_id: str | None = N
         task_id = env.spec.id
     if task_id is not None and library.task_id != task_id:
         raise DemoFileError(f"{where}: demonstrations of {library.task_id!r}, not of {task_id!r}")
+    if env is not None and (why := rope_mismatch(library, env)):
+        raise DemoFileError(f"{where}: recorded with another rope: {why}; make the env with "
+                            f"rope={recorded_rope(library)} (benchmarks: --rope) or record the demonstrations again")
     size = env.state_size() if env is not None and hasattr(env, "state_size") else None
     space = getattr(env, "action_space", None)
     lo = np.broadcast_to(np.asarray(getattr(space, "low", -1.0), dtype=np.float64), (N_JOINTS,))

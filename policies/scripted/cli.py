@@ -87,6 +87,18 @@ def _count(minimum: int):
     return parse
 
 
+def _json_dict(text: str) -> dict:
+    import json
+
+    try:
+        v = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"not JSON: {e}") from None
+    if not isinstance(v, dict):
+        raise argparse.ArgumentTypeError(f"a JSON object expected, got {text!r}")
+    return v
+
+
 def _check_demo(path: Path, lib: object, demo: int | None) -> None:
     n = len(lib.demos)  # type: ignore[attr-defined]
     if demo is not None and not 0 <= demo < n:
@@ -100,9 +112,23 @@ def _load(path: Path, demo: int | None) -> tuple[object, object]:
         raise InputError(f"{path}: demonstrations of {lib.task_id!r}, which is not a registered task "
                          f"(registered: {', '.join(lfd_env.registered_tasks())})")
     _check_demo(path, lib, demo)
-    env = gym.make(lib.task_id, obs_mode="state", disable_env_checker=True).unwrapped
+    env = gym.make(lib.task_id, obs_mode="state", disable_env_checker=True, **_recorded_rope(lib)).unwrapped
     check_library(lib, env)
     return lib, env
+
+
+def _rope_attr(env: object) -> dict:
+    """The env's rope parameters, as stored in a demonstration file's ``rope`` attribute."""
+    from dataclasses import asdict
+
+    return {k: v for k, v in asdict(env.spec_scene.rope).items() if k != "rgba"}  # type: ignore[attr-defined]
+
+
+def _recorded_rope(lib: object) -> dict:
+    """``{"rope": ...}`` for an env with the rope ``lib`` was recorded with."""
+    from lfd_env.demos.format import recorded_rope
+
+    return {"rope": recorded_rope(lib)}
 
 
 def _versions() -> dict[str, str]:
@@ -122,7 +148,11 @@ def _record(args: argparse.Namespace) -> int:
     if spec is None:
         raise InputError(f"no scripted demonstrator for {args.task}; known: {sorted(DEMONSTRATORS)} "
                          "(or give --demonstrator package.module:Class)")
-    env = gym.make(args.task, obs_mode="state", disable_env_checker=True).unwrapped
+    try:
+        env = gym.make(args.task, obs_mode="state", disable_env_checker=True,
+                       **({"rope": args.rope} if args.rope is not None else {})).unwrapped
+    except ValueError as e:  # a bad --rope
+        raise InputError(f"--rope: {e}") from None
     try:
         policy = policies.make(spec, env)
     except ModuleNotFoundError as e:
@@ -156,7 +186,7 @@ def _record(args: argparse.Namespace) -> int:
         print("nothing to write", file=sys.stderr)
         return 1
     save_demos(args.out, args.task, demos, {"command": " ".join(["lfd-demos", *sys.argv[1:]]),
-                                           "versions": _versions(), "seeds": seeds})
+                                           "versions": _versions(), "seeds": seeds, "rope": _rope_attr(env)})
     print(f"wrote {len(demos)} demonstrations to {args.out}")
     return 0
 
@@ -235,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--demonstrator", help="policy spec package.module:Class (default: the task's)")
     r.add_argument("--keep-failures", action="store_true", help="also write demonstrations that failed")
+    r.add_argument("--rope", type=_json_dict, default=None, metavar="JSON",
+                   help='the env\'s rope option, e.g. \'{"rolling_friction": 0}\' (stored in the file)')
     r.set_defaults(func=_record)
     rp = sub.add_parser("replay", help="re-execute demonstrations from their start states")
     rp.add_argument("file", type=Path)
