@@ -39,6 +39,7 @@ import lfd_env  # noqa: F401  (registers the tasks)
 from lfd_env import perturb
 from lfd_env.demos import load_demos
 from lfd_env.paths import asset_path
+from lfd_env.rope import ROLLING_RESISTANCE
 from lfd_env.scene import scene_xml
 
 #: The facts' thresholds (docs/rope.md).
@@ -82,9 +83,10 @@ PYRAMIDAL = int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
 #: The measured variants: today's scene first (it is the reference for speed).
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("today", {"cone": PYRAMIDAL, "impratio": 1.0, "noslip_iterations": 0}),
-    Variant("free_rolling", {"cone": PYRAMIDAL, "impratio": 1.0, "noslip_iterations": 0}, {"rolling_friction": 0.0}),
-    Variant("free_rolling_elliptic_impratio10", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 0},
-            {"rolling_friction": 0.0}),
+    Variant("rolling_friction", {"cone": PYRAMIDAL, "impratio": 1.0, "noslip_iterations": 0},
+            {"rolling_friction": ROLLING_RESISTANCE}),
+    Variant("rolling_friction_elliptic_impratio10", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 0},
+            {"rolling_friction": ROLLING_RESISTANCE}),
     Variant("elliptic_impratio10", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 0}),
     Variant("elliptic_impratio100", {"cone": ELLIPTIC, "impratio": 100.0, "noslip_iterations": 0}),
     Variant("elliptic_impratio10_noslip3", {"cone": ELLIPTIC, "impratio": 10.0, "noslip_iterations": 3}),

@@ -13,16 +13,17 @@ Physical parameters (see DESIGN.md's measurements on MuJoCo 4.0.1):
 - ``young = 1e5`` Pa, i.e. a bending stiffness E I = E pi r^4 / 4 of about 1e-4 N m^2: with
   2e6 Pa the rope sprang back straight after release, with 1e5 a loop stays a loop;
 - friction 1.0 (rope on wood and on itself);
-- rolling friction 0.006 m (``condim="6"``): MuJoCo 4 gives an open rod a twist joint per edge,
-  so a rope pushed sideways *rolls* across the table with nothing but its tiny twist inertia to
-  stop it. Measured (session 19): a straight rope set sliding across its length at 0.1 m/s was
-  still moving at 0.067 m/s 50 ms later (friction 1.0 stops it in 10 ms), and dragging its middle
-  10 cm moved its ends 10 cm, the whole rope rolling sideways. A rolling resistance of friction x
-  radius (the torque the sliding friction would exert about the rope's axis) stops that: the
-  slide stops within 50 ms and the ends move 14 mm, the geometric minimum of a 10 cm V
-  (docs/rope.md). A real rope does not roll freely: it is not round, and rolling one part twists
-  the rest. ``rolling_friction=0`` gives the free-rolling rope of the demonstrations recorded
-  before (``condim="3"``, the earlier MJCF exactly);
+- no rolling friction by default (``condim="3"``), though it is wrong: MuJoCo 4 gives an open
+  rod a twist joint per edge, so a rope pushed sideways *rolls* across the table with nothing
+  but its tiny twist inertia to stop it. Measured (session 19): a straight rope set sliding
+  across its length at 0.1 m/s was still moving at 0.067 m/s 50 ms later (friction 1.0 stops it
+  in 10 ms), and dragging its middle 10 cm moved its ends 10 cm, the whole rope rolling
+  sideways. ``rolling_friction=ROLLING_RESISTANCE`` (friction x radius: the torque the sliding
+  friction exerts about the rope's axis, ``condim="6"``) stops that: the slide stops within
+  50 ms and the ends move 14 mm, the geometric minimum of a 10 cm V (docs/rope.md). A real rope
+  does not roll freely: it is not round, and rolling one part twists the rest. It becomes the
+  default only once a paired ablation shows it costs no knots (issue #29, item 5), with the
+  demonstrations recorded again;
 - inextensible edges (``<edge equality="true">``, stiff ``solref``) and stiff contact
   (``solref="0.002 1" solimp="0.95 0.99 0.0001"``): with softer contact strands passed through
   each other under a few newtons.
@@ -33,6 +34,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+#: Rolling friction (m) that stops the rope rolling across the table: friction 1.0 x radius 6 mm.
+ROLLING_RESISTANCE = 0.006
 
 
 @dataclass(frozen=True)
@@ -47,7 +52,7 @@ class RopeParams:
     poisson: float = 0.3
     damping: float = 0.0  # s, Rayleigh damping of the elasticity
     friction: float = 1.0
-    rolling_friction: float = 0.006  # m; 0: free rolling (condim 3), as before session 19
+    rolling_friction: float = 0.0  # m; 0: free rolling (condim 3); ROLLING_RESISTANCE: the candidate
     rgba: tuple[float, float, float, float] = (0.85, 0.35, 0.15, 1.0)
 
     @property
