@@ -59,6 +59,24 @@ def _float(text: str) -> float:
     return v
 
 
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    v = _float(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"a number > 0 expected, got {text!r}")
+    return v
+
+
+def name_list(text: str) -> list[str]:
+    """An argparse type: comma-separated non-empty names, each once."""
+    parts = [t.strip() for t in text.split(",")]
+    if not parts or any(not t for t in parts):
+        raise argparse.ArgumentTypeError(f"comma-separated names expected, got {text!r}")
+    if len(set(parts)) != len(parts):
+        raise argparse.ArgumentTypeError(f"a name is given twice in {text!r}")
+    return parts
+
+
 def distance(text: str) -> float:
     """An argparse type: a perturbation distance in [0, :data:`MAX_DISTANCE`] m."""
     v = _float(text)

@@ -10,11 +10,11 @@ import importlib
 from typing import Any
 
 
-def make(spec: str, env: Any, **kwargs: Any) -> Any:
-    """Construct the policy named ``"package.module:Class"`` for ``env``.
+def load_class(spec: str) -> Any:
+    """The class named ``"package.module:Class"`` (not constructed).
 
     Raises:
-        ValueError: if ``spec`` is malformed, or the class lacks ``reset``/``act``.
+        ValueError: if ``spec`` is malformed or the module has no such attribute.
         ImportError: if the module cannot be imported.
     """
     if not isinstance(spec, str) or spec.count(":") != 1:
@@ -22,9 +22,19 @@ def make(spec: str, env: Any, **kwargs: Any) -> Any:
     mod_name, cls_name = spec.split(":")
     mod = importlib.import_module(mod_name)
     try:
-        cls = getattr(mod, cls_name)
+        return getattr(mod, cls_name)
     except AttributeError:
         raise ValueError(f"module {mod_name!r} has no attribute {cls_name!r}") from None
+
+
+def make(spec: str, env: Any, **kwargs: Any) -> Any:
+    """Construct the policy named ``"package.module:Class"`` for ``env``.
+
+    Raises:
+        ValueError: if ``spec`` is malformed, or the class lacks ``reset``/``act``.
+        ImportError: if the module cannot be imported.
+    """
+    cls = load_class(spec)
     policy = cls(env, **kwargs)
     for method in ("reset", "act"):
         if not callable(getattr(policy, method, None)):

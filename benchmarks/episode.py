@@ -1,0 +1,129 @@
+"""One evaluation episode: any policy, from a stored start state (the loop ``lfd-bench evaluate`` runs).
+
+The policy protocol (``docs/policies.md``): a class constructed as ``Class(env, **kwargs)`` with
+``reset(seed=None)`` and ``act(observation) -> action``; optional ``done`` (True: it has finished
+and the episode ends), ``privileged`` (True: it reads the object state, so the env is made with
+``obs_mode="state"``) and ``decisions()`` (a JSON-friendly list kept with the episode's result).
+
+Built-in names stand for the suite's own entries: ``agent`` (the paper's agent with the task's
+shipped demonstration), ``replay`` (that demonstration's actions sent blind), ``random`` and
+``oracle`` (the task's scripted demonstrator, which reads the privileged rope state).
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+
+#: Built-in policies: name -> (spec, whether it takes the task's shipped demonstrations as ``library``).
+BUILTIN_POLICIES = {
+    "agent": ("policies.lfd:TrajectoryTransferAgent", True),
+    "replay": ("policies.replay:OpenLoopReplay", True),
+    "random": ("policies.random_policy:RandomPolicy", False),
+    "oracle": (None, False),  # the task's scripted demonstrator
+}
+
+#: Why an episode ended without success (``None``: it succeeded).
+FAILURE_CAUSES = ("physics_error", "step_limit", "time_limit", "policy_done", "policy_error", "bad_action")
+
+
+def resolve_policy(policy: str, task: str, kwargs: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
+    """The ``"package.module:Class"`` spec and constructor kwargs of a built-in name or a spec.
+
+    Raises:
+        ValueError: an unknown built-in name (a name without ``:``), or ``oracle`` for a task
+            without a scripted demonstrator.
+    """
+    kwargs = dict(kwargs or {})
+    if ":" in policy:
+        return policy, kwargs
+    if policy not in BUILTIN_POLICIES:
+        raise ValueError(f"unknown policy {policy!r}: a built-in name ({', '.join(BUILTIN_POLICIES)}) "
+                         "or a spec package.module:Class")
+    spec, takes_library = BUILTIN_POLICIES[policy]
+    if policy == "oracle":
+        from policies.scripted.cli import DEMONSTRATORS
+
+        if task not in DEMONSTRATORS:
+            raise ValueError(f"no scripted demonstrator (oracle) for {task}")
+        spec = DEMONSTRATORS[task]
+    if takes_library and "library" not in kwargs:
+        from benchmarks.tie import shipped_demos
+
+        kwargs["library"] = str(shipped_demos(task))
+    return spec, kwargs
+
+
+def is_privileged(spec: str) -> bool:
+    """Whether the policy class reads privileged state (its ``privileged`` attribute)."""
+    import policies
+
+    return bool(getattr(policies.load_class(spec), "privileged", False))
+
+
+def run_policy_episode(job: dict[str, Any]) -> dict[str, Any]:
+    """Run one episode; ``job``: ``task``, ``set``, ``index``, ``state``, ``seed``, ``spec``,
+    ``kwargs``, ``env_kwargs``, ``max_steps`` (None: the task's limit) and ``time_limit`` (s).
+
+    Never raises for what the policy does: an exception in the policy, a refused action or the
+    time limit end the episode as a failure with its cause and message.
+    """
+    import gymnasium as gym
+
+    import lfd_env  # noqa: F401  (registers the tasks)
+    import policies
+
+    t0 = time.perf_counter()
+    out: dict[str, Any] = {"task": job["task"], "set": job["set"], "index": job["index"], "seed": job["seed"],
+                           "success": False, "steps": 0, "failure": None, "error": None}
+    obs_mode = "state" if is_privileged(job["spec"]) else "pointcloud"
+    env = gym.make(job["task"], obs_mode=obs_mode, **(job.get("env_kwargs") or {}))
+    policy = None
+    try:
+        obs, info = env.reset(seed=int(job["seed"]), options={"state": np.asarray(job["state"])})
+        steps, cause = 0, None
+        try:
+            policy = policies.make(job["spec"], env, **(job.get("kwargs") or {}))
+            policy.reset(seed=int(job["seed"]))
+        except Exception as e:  # checked before the run by `lfd-bench evaluate`; a late failure is the episode's
+            cause, out["error"] = "policy_error", f"{type(e).__name__}: {e}"
+        limit = job.get("max_steps")
+        while cause is None:
+            if time.perf_counter() - t0 > job["time_limit"]:
+                cause = "time_limit"
+                break
+            if limit is not None and steps >= limit:
+                cause = "step_limit"
+                break
+            try:
+                action = policy.act(obs)
+            except Exception as e:  # the policy's own failure ends its episode, not the run
+                cause, out["error"] = "policy_error", f"{type(e).__name__}: {e}"
+                out["traceback"] = traceback.format_exc(limit=-3)
+                break
+            if getattr(policy, "done", False):
+                cause = "policy_done"
+                break
+            try:
+                obs, _, terminated, truncated, info = env.step(action)
+            except ValueError as e:  # a malformed or non-finite action
+                cause, out["error"] = "bad_action", str(e)
+                break
+            steps += 1
+            if terminated or truncated:
+                cause = "physics_error" if info.get("physics_error") else "step_limit"
+                break
+        out["success"] = bool(info.get("is_success", False))
+        out["failure"] = None if out["success"] else cause
+        out["steps"] = steps
+        out["physics_error"] = info.get("physics_error")
+        out["knot_type"] = info.get("knot_type")
+        decisions = getattr(policy, "decisions", None)
+        out["policy_info"] = decisions() if callable(decisions) else None
+    finally:
+        env.close()
+    out["seconds"] = time.perf_counter() - t0
+    return out
