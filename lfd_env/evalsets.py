@@ -144,7 +144,7 @@ def save(path: str | Path, evalset: EvalSet) -> Path:
         if evalset.name in f:
             del f[evalset.name]
         g = f.create_group(evalset.name)
-        g.create_dataset("states", data=evalset.states, compression="gzip", compression_opts=4)
+        g.create_dataset("states", data=evalset.states, compression="gzip", compression_opts=9, shuffle=True)
         g.create_dataset("seeds", data=evalset.seeds)
         for k, v in evalset.labels.items():
             g.create_dataset(f"label_{k}", data=np.asarray(v))

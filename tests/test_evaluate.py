@@ -155,3 +155,18 @@ def test_table1_sets_are_the_states_table1_trials_start_from(monkeypatch):
     assert np.array_equal(env.get_state(), es.states[1])
     test = evalset.draws(TASK, evalset.RECIPES["test"])
     assert len(test) == 50 and all(0 <= d <= 0.15 for _, d in test) and len({d for _, d in test}) == 50
+
+
+def test_the_documented_example_policy_runs(sets_dir, tmp_path, monkeypatch):
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "policies.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in doc.split("```python\n")[1:]]
+    example = next(b for b in blocks if "class HoldStill" in b)
+    assert len([x for x in example.splitlines() if x.strip()]) <= 10
+    (tmp_path / "my_policies.py").write_text(example)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "run"
+    assert bench(["evaluate", "--policy", "my_policies:HoldStill", "--tasks", TASK, "--sets", "other",
+                  "--evalsets", str(sets_dir), "--max-steps", "2", "--out", str(out)]) == 0
+    assert [e["failure"] for e in _episodes(out)] == ["step_limit", "step_limit"]
