@@ -45,11 +45,12 @@ def resolve_policy(policy: str, task: str, kwargs: dict[str, Any] | None = None)
                          "or a spec package.module:Class")
     spec, takes_library = BUILTIN_POLICIES[policy]
     if policy == "oracle":
-        from policies.scripted.cli import DEMONSTRATORS
+        from policies.scripted import demonstrators
 
-        if task not in DEMONSTRATORS:
+        found = demonstrators()
+        if task not in found:
             raise ValueError(f"no scripted demonstrator (oracle) for {task}")
-        spec = DEMONSTRATORS[task]
+        spec = found[task]
     if takes_library and "library" not in kwargs:
         from benchmarks.tie import shipped_demos
 

@@ -26,15 +26,11 @@ from typing import Any
 from benchmarks import args as argtypes
 from benchmarks import meta, results_io, runner, segments
 from benchmarks.agent_input import add_input_arguments, agent_input, describe_input, input_from_args, stored_input
+from lfd_env import catalogue
 
-#: The paper's Table 1 (real PR2, five trials per cell): task -> {d_pert: successes}.
-PAPER_TABLE = {
-    "OverhandKnot-v0": {0.03: 5, 0.10: 4},
-    "FigureEightKnot-v0": {0.03: 5, 0.10: 1},
-    "DoubleOverhandKnot-v0": {0.03: 3, 0.10: 3},
-    "SquareKnot-v0": {0.03: 5, 0.10: 3},
-    "CloveHitch-v0": {0.03: 1, 0.10: 0},
-}
+#: The paper's Table 1 (real PR2, five trials per cell): task -> {d_pert: successes}, from the
+#: task catalogue (the tasks tagged ``table1``).
+PAPER_TABLE = {s.id: dict(s.paper_table1) for s in catalogue.specs("table1")}
 PAPER_TRIALS = 5
 SWEEP = (0.0, 0.01, 0.03, 0.05, 0.10, 0.15)
 #: In the order :func:`classify` tests them. ``object_lost``: the rope left the head camera's view

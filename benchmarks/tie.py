@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 import lfd_env
+from lfd_env import catalogue
 from benchmarks import args as argtypes
 from benchmarks.agent_input import POLICIES, add_input_arguments, describe_input, input_from_args
 from lfd_env.demos import load_demos
@@ -30,14 +31,8 @@ from lfd_env.video import DEFAULT_VIEW_SIZE, VideoFrames, frame_interval
 from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
 from policies.replay import OpenLoopReplay
 
-#: The shipped demonstration file of each task.
-DEMO_FILES = {
-    "OverhandKnot-v0": "overhand.h5",
-    "FigureEightKnot-v0": "figure_eight.h5",
-    "DoubleOverhandKnot-v0": "double_overhand.h5",
-    "SquareKnot-v0": "square.h5",
-    "CloveHitch-v0": "clove_hitch.h5",
-}
+#: The shipped demonstration file of each task (from the task catalogue).
+DEMO_FILES = {s.id: s.demos for s in catalogue.specs() if s.demos}
 
 
 #: The tasks' control rate (``lfd_env``'s default ``control_hz``), which ``lfd-bench tie`` uses.

@@ -20,25 +20,17 @@ import gymnasium as gym  # noqa: E402
 
 __version__ = "0.1.0"
 
-#: Task id -> (entry point, max_episode_steps at 10 Hz). Only tasks that work end to end.
-TASKS: dict[str, tuple[str, int]] = {
-    "OverhandKnot-v0": ("lfd_env.tasks.knots:OverhandKnotEnv", 600),
-    "FigureEightKnot-v0": ("lfd_env.tasks.knots:FigureEightKnotEnv", 700),
-    "DoubleOverhandKnot-v0": ("lfd_env.tasks.knots:DoubleOverhandKnotEnv", 700),
-    "SquareKnot-v0": ("lfd_env.tasks.knots:SquareKnotEnv", 800),
-    "CloveHitch-v0": ("lfd_env.tasks.clove:CloveHitchEnv", 700),
-}
-
-
 def registered_tasks() -> list[str]:
-    """The task ids this package registers."""
-    return list(TASKS)
+    """The task ids this package registers (the catalogue's, :mod:`lfd_env.catalogue`)."""
+    from lfd_env import catalogue
+
+    return catalogue.ids()
 
 
 def _register() -> None:
-    for task_id, (entry, steps) in TASKS.items():
-        if task_id not in gym.registry:
-            gym.register(id=task_id, entry_point=entry, max_episode_steps=steps)
+    from lfd_env import catalogue
+
+    catalogue.register_all(gym.register, gym.registry)
 
 
 _register()

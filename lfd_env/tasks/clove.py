@@ -15,6 +15,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from lfd_env.catalogue import TaskSpec, task
 from lfd_env.layouts import arc_length_resample, wave_layout
 from lfd_env.scene import SceneSpec
 from lfd_env.tasks.knots import UP, KnotEnv
@@ -114,6 +115,8 @@ def ideal_clove_hitch(pole: Pole, length: float, n: int, rope_radius: float, han
     return arc_length_resample(c, n)
 
 
+@task(TaskSpec("CloveHitch-v0", 700, demos="clove_hitch.h5", tags=("knot", "rope", "table1"),
+               paper_table1={0.03: 1, 0.10: 0}))
 class CloveHitchEnv(KnotEnv):
     """A rope lying on the table just in front of a short vertical pole, to be tied in a clove
     hitch round it.

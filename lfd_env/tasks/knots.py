@@ -8,6 +8,7 @@ import numpy as np
 
 from lfd_env.env import LfdEnv
 from lfd_env.layouts import wave_layout
+from lfd_env.catalogue import TaskSpec, task
 from lfd_env.rope import RopeParams
 from lfd_env.scene import SceneSpec
 from lfd_env.topology import knot_type
@@ -97,19 +98,21 @@ class KnotEnv(LfdEnv):
         return {"success": kt == self.TARGET_KNOT and released, "knot_type": kt}
 
 
+@task(TaskSpec("OverhandKnot-v0", 600, demos="overhand.h5", tags=("knot", "rope", "table1"), paper_table1={0.03: 5, 0.10: 4}))
 class OverhandKnotEnv(KnotEnv):
     __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "an overhand knot (``3_1``)").replace(
         "TARGET_KNOT", '"3_1"')
     TARGET_KNOT = "3_1"
 
 
+@task(TaskSpec("FigureEightKnot-v0", 700, demos="figure_eight.h5", tags=("knot", "rope", "table1"), paper_table1={0.03: 5, 0.10: 1}))
 class FigureEightKnotEnv(KnotEnv):
     __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "a figure-eight knot (``4_1``)").replace(
         "TARGET_KNOT", '"4_1"')
     TARGET_KNOT = "4_1"
 
 
-
+@task(TaskSpec("DoubleOverhandKnot-v0", 700, demos="double_overhand.h5", tags=("knot", "rope", "table1"), paper_table1={0.03: 3, 0.10: 3}))
 class DoubleOverhandKnotEnv(KnotEnv):
     __doc__ = (KnotEnv.__doc__ or "").replace("``TARGET_KNOT``", "a double overhand knot (``5_1``)").replace(
         "TARGET_KNOT", '"5_1"').replace(
@@ -120,6 +123,7 @@ class DoubleOverhandKnotEnv(KnotEnv):
     GRASP_STRANDS = 2
 
 
+@task(TaskSpec("SquareKnot-v0", 800, demos="square.h5", tags=("knot", "rope", "table1"), paper_table1={0.03: 5, 0.10: 3}))
 class SquareKnotEnv(KnotEnv):
     __doc__ = (KnotEnv.__doc__ or "").replace(
         "``TARGET_KNOT``", "a square (reef) knot with its two ends (``square``; a granny, the same\n"

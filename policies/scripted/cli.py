@@ -23,15 +23,10 @@ import lfd_env
 from lfd_env.demos import DemoFileError, load_demos, save_demos
 from lfd_env.demos.format import check_library
 from lfd_env.demos.recorder import record_episode, replay
+from policies.scripted import demonstrators
 
 #: The scripted demonstrator of each task.
-DEMONSTRATORS = {
-    "OverhandKnot-v0": "policies.scripted.overhand:OverhandDemonstrator",
-    "FigureEightKnot-v0": "policies.scripted.figure_eight:FigureEightDemonstrator",
-    "DoubleOverhandKnot-v0": "policies.scripted.double_overhand:DoubleOverhandDemonstrator",
-    "CloveHitch-v0": "policies.scripted.clove_hitch:CloveHitchDemonstrator",
-    "SquareKnot-v0": "policies.scripted.square_knot:SquareKnotDemonstrator",
-}
+DEMONSTRATORS = demonstrators()
 
 
 class InputError(ValueError):

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from policies.scripted import demonstrates
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
 from policies.scripted.overhand import NARROW, OPEN, grip_pose, pick
@@ -112,6 +113,7 @@ def cover(rope: np.ndarray, axis_xy: np.ndarray) -> list[Keyframe]:
     ]
 
 
+@demonstrates("CloveHitch-v0")
 class CloveHitchDemonstrator(ScriptedDemonstrator):
     """Ties a clove hitch round the pole in four segments: bight, wrap_left, wrap_right, cover.
 

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from policies.scripted import demonstrates
 from policies.scripted.base import READY
 from policies.scripted.motion import Keyframe
 from policies.scripted.rollout import ChoosingDemonstrator
@@ -144,6 +145,7 @@ CANDIDATES: tuple[tuple[float, tuple[float, float]], ...] = tuple(
     (s_coil, cover) for s_coil in (S_COIL, 0.17) for cover in ((COVER_LIFT, COVER_BEYOND), (COVER_LIFT, 0.12), (0.05, 0.16)))
 
 
+@demonstrates("DoubleOverhandKnot-v0")
 class DoubleOverhandDemonstrator(ChoosingDemonstrator):
     """Ties a double overhand knot in three segments: loop, coil, cover (see the module).
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from policies.scripted import demonstrates
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
 from policies.scripted.overhand import (
@@ -88,6 +89,7 @@ def place_end_at_lobe(rope: np.ndarray) -> list[Keyframe]:
     return place_end(rope, side=END_SIDE, drag_run=END_DRAG_RUN)
 
 
+@demonstrates("FigureEightKnot-v0")
 class FigureEightDemonstrator(ScriptedDemonstrator):
     """Ties a figure-eight knot (``4_1``) in four segments: loop, twist, place_end, cover.
 

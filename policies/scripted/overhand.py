@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from policies.scripted import demonstrates
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
 from policies.scripted.rope_features import (
@@ -194,6 +195,7 @@ def cover(rope: np.ndarray, *, loop: Loop | None = None, lift: float = COVER_LIF
     ]
 
 
+@demonstrates("OverhandKnot-v0")
 class OverhandDemonstrator(ScriptedDemonstrator):
     """Ties an overhand knot (trefoil) in three segments: loop, place_end, cover.
 

@@ -50,6 +50,7 @@ import numpy as np
 from lfd_env.tasks.knots import UP
 from lfd_env.topology import knot_type
 
+from policies.scripted import demonstrates
 from policies.scripted.base import READY
 from policies.scripted.motion import Keyframe
 from policies.scripted.overhand import (
@@ -278,6 +279,7 @@ def from_tighten(setting: Setting) -> list[KeyframeFn]:
             lambda r: cover2(r, knot[0], setting.cover_lift)]
 
 
+@demonstrates("SquareKnot-v0")
 class SquareKnotDemonstrator(ChoosingDemonstrator):
     """Ties a square knot in seven segments (see the module).
 
