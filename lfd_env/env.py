@@ -339,6 +339,43 @@ class LfdEnv(gym.Env):
         self._prev_closed, self._events = st["prev_closed"], st["events"]
         self._visible_points = st["visible_points"]
 
+    # ---- the robot, for policies (docs/policies.md) ----------------------------------------------
+    @property
+    def joint_targets(self) -> np.ndarray:
+        """The servos' current joint targets (16: each arm's 7 joints then its gripper opening, in
+        :data:`lfd_env.robot.ARMS` order), a copy."""
+        return self.controller.target.copy()
+
+    def action_for(self, joint_targets: np.ndarray) -> np.ndarray:
+        """The ``pd_joint_pos`` action that sets these joint targets (16,), clipped to the ranges.
+
+        Raises:
+            ValueError: a wrong shape or non-finite values.
+        """
+        q = np.asarray(joint_targets, dtype=np.float64)
+        if q.shape != (16,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"joint targets must be 16 finite values, got shape {q.shape}")
+        return self.controller.normalise(q).astype(np.float32)
+
+    def hold_action(self) -> np.ndarray:
+        """The ``pd_joint_pos`` action that keeps the current targets (hold still)."""
+        return self.controller.normalise(self.controller.target).astype(np.float32)
+
+    def joint_targets_of(self, action: np.ndarray) -> np.ndarray:
+        """The joint targets (16,) a ``pd_joint_pos`` action in [-1, 1] sets."""
+        return self.controller.unnormalise(np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
+
+    @property
+    def planning_model(self) -> mujoco.MjModel:
+        """The scene's compiled model, for planning with one's own ``MjData`` (never modify it)."""
+        return self.model
+
+    @property
+    def robot_pose(self) -> Any:
+        """The fixed part of the robot's configuration: torso lift and head pan/tilt
+        (:class:`lfd_env.scene.RobotPose`)."""
+        return self.spec_scene.robot
+
     # ---- state ----------------------------------------------------------------------------------
     @property
     def data(self) -> mujoco.MjData:

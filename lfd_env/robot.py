@@ -35,6 +35,12 @@ def finger_joint_names(arm: str) -> list[str]:
     return [f"{p}_gripper_l_finger_joint", f"{p}_gripper_r_finger_joint"]
 
 
+def gripper_index(arm: str) -> int:
+    """Index of ``arm``'s gripper opening in an action or joint-target vector (16: per arm in
+    :data:`ARMS` order, 7 joints then the gripper)."""
+    return 8 * ARMS.index(_check_arm(arm)) + 7
+
+
 def tool_site_name(arm: str) -> str:
     """Name of the tool-frame site of one arm (the frame trajectories are expressed in)."""
     return f"{_PREFIX[_check_arm(arm)]}_gripper_tool_frame"

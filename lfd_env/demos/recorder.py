@@ -60,7 +60,7 @@ def record_episode(env: Any, policy: Any, seed: int, *, segment_names: tuple[str
                              "look_points": obs["points"].copy(), "state": env.get_state(),
                              "actions": [], "joints": [], "tool_poses": [], "gripper": []})
         seg = segments[-1]
-        q = env.controller.unnormalise(np.clip(action.astype(np.float64), -1, 1))
+        q = env.joint_targets_of(action)
         seg["actions"].append(action)
         seg["joints"].append(q)
         seg["tool_poses"].append(env.physics.tool_poses_at(q))

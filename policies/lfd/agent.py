@@ -190,14 +190,13 @@ class TrajectoryTransferAgent:
 
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The next action; plans a new segment whenever the previous one is finished."""
-        c = self.env.controller
         if not self.done and (self._plan is None or self._step >= len(self._plan)):
             self._look(observation)
         if self.done or self._plan is None:
-            return c.normalise(c.target).astype(np.float32)  # hold still
+            return self.env.hold_action()
         q = self._plan[self._step]
         self._step += 1
-        return c.normalise(q).astype(np.float32)
+        return self.env.action_for(q)
 
     # ---- one look ---------------------------------------------------------------------------
     def _library_entries(self) -> list[tuple[int, int, Segment | None]]:
@@ -280,7 +279,7 @@ class TrajectoryTransferAgent:
         arms = acting_arms(seg.gripper) if s.plan_arms == "acting" else robot.ARMS
         cols = {arm: slice(8 * k, 8 * k + 7) for k, arm in enumerate(robot.ARMS)}
         demo = np.concatenate([seg.joints[:, cols[a]] for a in arms], axis=1)
-        res = plan(self.env.model, {a: poses[knots, robot.ARMS.index(a)] for a in arms}, demo[knots],
+        res = plan(self.env.planning_model, {a: poses[knots, robot.ARMS.index(a)] for a in arms}, demo[knots],
                    arms=arms, qpos=self._robot_qpos(observation), d_safe=s.d_safe,
                    props_only=_FINGER_BODIES)
         q = interpolate_joints(res.q, knots, T, demo if s.interpolation == "residual" else None)
@@ -301,9 +300,9 @@ class TrajectoryTransferAgent:
 
     def _robot_qpos(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """A full configuration from the robot's own readings (no object state)."""
-        m = self.env.model
+        m = self.env.planning_model
         q = default_qpos(m)
-        pose = self.env.spec_scene.robot
+        pose = self.env.robot_pose
         fixed = {"torso_lift_joint": pose.torso, "head_pan_joint": pose.head_pan, "head_tilt_joint": pose.head_tilt}
         r = np.asarray(observation["robot"], dtype=float)
         for k, arm in enumerate(robot.ARMS):

@@ -64,22 +64,23 @@ class ScriptedDemonstrator:
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The next joint-target action (pd_joint_pos)."""
         env = self.env
-        c = env.controller
         self.segment_started = False
         if self.done:
-            return c.normalise(c.target).astype(np.float32)
+            return env.hold_action()
         if self.segment < 0 or self._step >= len(self.plans[-1].joints):
             self.segment += 1
             if self.segment >= len(self.SEGMENTS):
                 self.done = True
-                return c.normalise(c.target).astype(np.float32)
+                return env.hold_action()
             rope = np.asarray(observation["rope"], dtype=float)
             kfs = self.keyframes(self.segment, rope)
-            gaps = {a: float(c.target[c.grip_idx[a]]) for a in robot.ARMS}
-            self.plans.append(plan_segment(env.model, env.data.qpos.copy(), c.target.copy(), gaps, kfs,
+            target = env.joint_targets
+            gaps = {a: float(target[robot.gripper_index(a)]) for a in robot.ARMS}
+            # privileged: the full configuration (the demonstrator also reads the rope's state)
+            self.plans.append(plan_segment(env.planning_model, env.data.qpos.copy(), target, gaps, kfs,
                                            env.control_dt, guard_refine=self.GUARD_REFINE))
             self._step = 0
             self.segment_started = True
         q = self.plans[-1].joints[self._step]
         self._step += 1
-        return c.normalise(q).astype(np.float32)
+        return env.action_for(q)
