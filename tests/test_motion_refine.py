@@ -38,3 +38,27 @@ def test_a_refinement_that_gets_closer_or_stays_within_tolerance_is_kept():
     assert closer[0] == 0.05
     within = _guarded_refine(_PointKin([0.003, 0, 0, 0, 0, 0, 0]), "left", q, _target([0.0, 0, 0]))
     assert within[0] == 0.003  # 3 mm off: below the 5 mm tolerance, kept though a little worse
+
+
+def test_joint_transit_removes_the_ik_branch_jump_of_the_overhand_approach():
+    """Seed 1's first overhand segment: from the ready pose the left arm's first keyframe goal lies
+    on another IK branch (3.7 rad away), and the refinement toward the straight Cartesian path
+    jumps between branches in one step. With ``joint_transit`` the open-gripper move goes in joint
+    space; the keyframes' goals, and every step once the gripper closes, are the same."""
+    import gymnasium as gym
+
+    import lfd_env  # noqa: F401
+    from policies.scripted.overhand import OverhandDemonstrator
+
+    plans = {}
+    for jt in (None, 1.0):
+        env = gym.make("OverhandKnot-v0", obs_mode="state", disable_env_checker=True).unwrapped
+        pol = type("D", (OverhandDemonstrator,), {"JOINT_TRANSIT": jt})(env)
+        obs, _ = env.reset(seed=1)
+        pol.reset(1)
+        pol.act(obs)
+        plans[jt] = pol.plans[0].joints
+    step = {jt: np.abs(np.diff(q[:, :7], axis=0)).max() for jt, q in plans.items()}
+    assert step[None] > 2.0 and step[1.0] < 0.5  # measured 2.74 and 0.33 rad
+    closed = np.flatnonzero(plans[None][:, 7] < 0.04)
+    np.testing.assert_allclose(plans[1.0][closed], plans[None][closed], atol=1e-9)

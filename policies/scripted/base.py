@@ -40,6 +40,8 @@ class ScriptedDemonstrator:
     SEGMENTS: tuple[str, ...] = ()
     #: Passed to :func:`policies.scripted.motion.plan_segment` (``guard_refine``).
     GUARD_REFINE = False
+    #: Passed to :func:`policies.scripted.motion.plan_segment` (``joint_transit``, rad; None: off).
+    JOINT_TRANSIT: float | None = None
 
     def __init__(self, env: Any) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
@@ -78,7 +80,8 @@ class ScriptedDemonstrator:
             gaps = {a: float(target[robot.gripper_index(a)]) for a in robot.ARMS}
             # privileged: the full configuration (the demonstrator also reads the rope's state)
             self.plans.append(plan_segment(env.planning_model, env.data.qpos.copy(), target, gaps, kfs,
-                                           env.control_dt, guard_refine=self.GUARD_REFINE))
+                                           env.control_dt, guard_refine=self.GUARD_REFINE,
+                                           joint_transit=self.JOINT_TRANSIT))
             self._step = 0
             self.segment_started = True
         q = self.plans[-1].joints[self._step]

@@ -116,7 +116,8 @@ def _interp_pose(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 
 def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, gaps_start: dict[str, float],
-                 keyframes: list[Keyframe], dt: float, guard_refine: bool = False) -> SegmentPlan:
+                 keyframes: list[Keyframe], dt: float, guard_refine: bool = False,
+                 joint_transit: float | None = None) -> SegmentPlan:
     """Joint targets that move both grippers through ``keyframes`` at the control period ``dt``.
 
     Args:
@@ -129,6 +130,14 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
         guard_refine: keep a path step's joint-space interpolation when its damped least-squares
             refinement ends farther from the step's target (see :func:`_guarded_refine`). Off by
             default: the shipped demonstrators were tuned on the unguarded paths.
+        joint_transit: if given (rad), an arm whose gripper is open through a keyframe and whose
+            keyframe joint goal differs from its current joints by more than this in some joint
+            moves there in joint space only, without the
+            refinement toward the straight Cartesian path: the two ends then lie on different
+            inverse-kinematics branches, and the refinement follows one branch, then jumps to the
+            other within one step (measured: 2.7 rad of the overhand's left arm in 0.1 s, the
+            tool 10 cm up, on the approach from the ready pose). Off by default: the shipped
+            demonstrations were recorded without it.
 
     Raises:
         ValueError: if a keyframe pose cannot be reached within 1 cm.
@@ -162,6 +171,9 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
         ik_errors.append(worst)
         n = max(1, int(round(kf.duration / dt)))
         g0, g1 = dict(gap_cur), {**gap_cur, **kf.gaps}
+        transit = {a for a in kf.poses if joint_transit is not None
+                   and min(g0[a], g1[a]) >= robot.GRIPPER_CLOSED_BELOW  # open: holds nothing
+                   and float(np.max(np.abs(q_goal[a] - q_cur[a]))) > joint_transit}
         for i in range(1, n + 1):
             s = i / n
             s = s * s * (3 - 2 * s)
@@ -170,7 +182,7 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
             grow = np.zeros(2)
             for k, arm in enumerate(robot.ARMS):
                 qi = (1 - s) * q_cur[arm] + s * q_goal[arm]
-                if arm in kf.poses:
+                if arm in kf.poses and arm not in transit:
                     target = _interp_pose(pose_cur[arm], pose_goal[arm], s)
                     qi = _guarded_refine(kin, arm, qi, target) if guard_refine else kin.dls(arm, qi, target)
                 row[idx[arm]] = qi

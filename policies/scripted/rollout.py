@@ -28,21 +28,24 @@ KeyframeFn = Callable[[np.ndarray], list[Keyframe]]
 class FixedSegments(ScriptedDemonstrator):
     """Runs given keyframe functions as its segments (a rollout of one candidate)."""
 
-    def __init__(self, env: Any, funcs: Sequence[KeyframeFn], guard_refine: bool) -> None:
+    def __init__(self, env: Any, funcs: Sequence[KeyframeFn], guard_refine: bool,
+                 joint_transit: float | None = None) -> None:
         self.funcs = list(funcs)
         self.SEGMENTS = tuple(f"seg_{k}" for k in range(len(self.funcs)))
         self.GUARD_REFINE = guard_refine
+        self.JOINT_TRANSIT = joint_transit
         super().__init__(env)
 
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         return self.funcs[k](rope)
 
 
-def ties(twin: Any, state: np.ndarray, funcs: Sequence[KeyframeFn], *, guard_refine: bool) -> bool:
+def ties(twin: Any, state: np.ndarray, funcs: Sequence[KeyframeFn], *, guard_refine: bool,
+         joint_transit: float | None = None) -> bool:
     """Whether running ``funcs`` as segments from ``state`` in ``twin`` ends in the task's success,
     still read after :data:`SETTLE_STEPS` more steps."""
     obs, _ = twin.reset(options={"state": state})
-    pol = FixedSegments(twin, funcs, guard_refine)
+    pol = FixedSegments(twin, funcs, guard_refine, joint_transit)
     info: dict = {}
     try:
         while True:
@@ -61,7 +64,8 @@ def ties(twin: Any, state: np.ndarray, funcs: Sequence[KeyframeFn], *, guard_ref
     return bool(info.get("is_success"))
 
 
-def first_that_ties(env: Any, candidates: Sequence[Sequence[KeyframeFn]], *, guard_refine: bool) -> tuple[int, int]:
+def first_that_ties(env: Any, candidates: Sequence[Sequence[KeyframeFn]], *, guard_refine: bool,
+                    joint_transit: float | None = None) -> tuple[int, int]:
     """(index of the first candidate whose segments tie from ``env``'s state, 0 if none; how many
     were simulated)."""
     twin = type(env)(obs_mode="state", control_mode=env.control_mode, obs_points=16,
@@ -69,7 +73,7 @@ def first_that_ties(env: Any, candidates: Sequence[Sequence[KeyframeFn]], *, gua
     state = env.get_state()
     try:
         for i, funcs in enumerate(candidates):
-            if ties(twin, state, funcs, guard_refine=guard_refine):
+            if ties(twin, state, funcs, guard_refine=guard_refine, joint_transit=joint_transit):
                 return i, i + 1
     finally:
         twin.close()
@@ -106,7 +110,8 @@ class ChoosingDemonstrator(ScriptedDemonstrator):
         # too, and read the rope again, or the two runs part ways
         mujoco.mj_forward(self.env.model, self.env.data)
         rope = self.env.physics.rope_vertices().astype(np.float32).astype(float)
-        self.chosen, n = first_that_ties(self.env, candidates, guard_refine=self.GUARD_REFINE)
+        self.chosen, n = first_that_ties(self.env, candidates, guard_refine=self.GUARD_REFINE,
+                                         joint_transit=self.JOINT_TRANSIT)
         self.rollouts += n
         return rope
 
