@@ -82,6 +82,16 @@ def _count(minimum: int):
     return parse
 
 
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a number expected, got {text!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"a finite number > 0 expected, got {text!r}")
+    return v
+
+
 def _json_dict(text: str) -> dict:
     import json
 
@@ -158,6 +168,10 @@ def _record(args: argparse.Namespace) -> int:
         if args.demonstrator is None:
             raise
         raise InputError(f"--demonstrator {spec}: {e}") from None
+    if args.joint_transit is not None:
+        if not hasattr(policy, "JOINT_TRANSIT"):
+            raise InputError(f"--joint-transit: {spec} is not a scripted demonstrator")
+        policy.JOINT_TRANSIT = args.joint_transit
     demos, ok = [], 0
     seeds = args.seeds
     for seed in seeds:
@@ -174,6 +188,8 @@ def _record(args: argparse.Namespace) -> int:
               f"{sum(s.steps for s in demo.segments)} steps"
               + "".join(f", {k} {v}" for k, v in chosen.items()) + ")", flush=True)
         demo.attrs["demonstrator"] = spec
+        if args.joint_transit is not None:
+            demo.attrs["joint_transit"] = args.joint_transit
         if demo.attrs["success"] or args.keep_failures:
             demos.append(demo)
     print(f"{ok}/{len(seeds)} demonstrations succeeded")
@@ -260,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--demonstrator", help="policy spec package.module:Class (default: the task's)")
     r.add_argument("--keep-failures", action="store_true", help="also write demonstrations that failed")
+    r.add_argument("--joint-transit", type=_positive_float, default=None, metavar="RAD",
+                   help="move an open gripper's arm to a keyframe on another IK branch in joint space "
+                        "(policies.scripted.motion.plan_segment's joint_transit; default: off)")
     r.add_argument("--rope", type=_json_dict, default=None, metavar="JSON",
                    help='the env\'s rope option, e.g. \'{"rolling_friction": 0}\' (stored in the file)')
     r.set_defaults(func=_record)
