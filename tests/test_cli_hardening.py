@@ -1,6 +1,7 @@
 """Every bad input to ``lfd-bench`` and ``lfd-demos`` is named: argparse's usage message or one
 line ``error: ...``, exit status 2 (1 stays "ran, knot not tied"); nothing runs on a bad value."""
 
+import json
 import shutil
 import warnings
 from pathlib import Path
@@ -244,4 +245,7 @@ def test_every_stored_run_still_reads():
         for folder in runs:
             rows = results_io.read_records(folder / "trials.jsonl", repair=False)
             assert rows and all("task" in r for r in rows), folder
-            perturbation.read_run(folder, "cells", "trials")
+            if (folder / "selection.json").exists():  # an lfd-bench select-demo run
+                assert json.loads((folder / "selection.json").read_text())["rows"], folder
+            else:
+                perturbation.read_run(folder, "cells", "trials")
