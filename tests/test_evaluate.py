@@ -170,3 +170,16 @@ def test_the_documented_example_policy_runs(sets_dir, tmp_path, monkeypatch):
     assert bench(["evaluate", "--policy", "my_policies:HoldStill", "--tasks", TASK, "--sets", "other",
                   "--evalsets", str(sets_dir), "--max-steps", "2", "--out", str(out)]) == 0
     assert [e["failure"] for e in _episodes(out)] == ["step_limit", "step_limit"]
+
+
+@pytest.mark.parametrize("task", ["OverhandKnot-v0", "FigureEightKnot-v0", "DoubleOverhandKnot-v0", "SquareKnot-v0",
+                                  "CloveHitch-v0"])
+def test_the_shipped_table1_sets(task):
+    """Every knot ships table1-3cm and table1-10cm: Table 1's 20 trial seeds each, states of the task."""
+    env = gym.make(task, disable_env_checker=True).unwrapped
+    for name, d in (("table1-3cm", 0.03), ("table1-10cm", 0.10)):
+        es = evalsets.load(task, name)
+        assert len(es) == 20 and es.states.shape[1] == env.state_size()
+        assert es.seeds.tolist() == [trial_seed(0, task, d, i) for i in range(20)]
+        assert np.allclose(es.labels["perturb"], d)
+        env.set_state(es.states[0])  # a state of this task
