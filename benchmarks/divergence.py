@@ -38,11 +38,11 @@ class ReplayAgent(TrajectoryTransferAgent):
         self.replay = set(replay)
 
     def _optimise(self, seg: Segment, poses: np.ndarray, observation: dict[str, np.ndarray]):
-        joints, report = super()._optimise(seg, poses, observation)
+        joints, report, contact = super()._optimise(seg, poses, observation)
         if seg.name in self.replay:
             joints = seg.joints.copy()
             joints[:, 7], joints[:, 15] = seg.gripper[:, 0], seg.gripper[:, 1]
-        return joints, report
+        return joints, report, contact
 
 
 def rope_distance(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
