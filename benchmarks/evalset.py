@@ -27,6 +27,9 @@ from benchmarks import meta
 from benchmarks.perturbation import SWEEP, trial_seed
 
 
+SWEEP_DISTANCES = tuple(round(d, 4) for d in SWEEP)
+
+
 @dataclass(frozen=True)
 class Recipe:
     """How a set's states are drawn: ``per_distance`` states at each of ``distances``, or (with

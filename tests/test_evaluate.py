@@ -174,8 +174,9 @@ def test_the_documented_example_policy_runs(sets_dir, tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("task", ["OverhandKnot-v0", "FigureEightKnot-v0", "DoubleOverhandKnot-v0", "SquareKnot-v0",
                                   "CloveHitch-v0"])
-def test_the_shipped_table1_sets(task):
-    """Every knot ships table1-3cm and table1-10cm: Table 1's 20 trial seeds each, states of the task."""
+def test_the_shipped_sets(task):
+    """Every knot ships table1-3cm and table1-10cm (Table 1's 20 trial seeds each, states of the
+    task), sweep (5 at each distance) and test (50 at 0-15 cm, the recipe's seeds)."""
     env = gym.make(task, disable_env_checker=True).unwrapped
     for name, d in (("table1-3cm", 0.03), ("table1-10cm", 0.10)):
         es = evalsets.load(task, name)
@@ -183,3 +184,8 @@ def test_the_shipped_table1_sets(task):
         assert es.seeds.tolist() == [trial_seed(0, task, d, i) for i in range(20)]
         assert np.allclose(es.labels["perturb"], d)
         env.set_state(es.states[0])  # a state of this task
+    sweep = evalsets.load(task, "sweep")
+    assert sorted(set(np.round(sweep.labels["perturb"], 4))) == list(evalset.SWEEP_DISTANCES) and len(sweep) == 30
+    test = evalsets.load(task, "test")
+    assert len(test) == 50 and 0 <= test.labels["perturb"].min() and test.labels["perturb"].max() <= 0.15
+    assert [s for s, _ in evalset.draws(task, evalset.RECIPES["test"])] == test.seeds.tolist()
