@@ -15,6 +15,7 @@ from typing import Any
 
 from policies.lfd import AgentSettings
 from policies.lfd.agent import INTERPOLATIONS
+from policies.cli_types import json_object
 from policies.registration import check_min_fraction
 
 #: What acts in an episode: the paper's agent, or its demonstration replayed blind
@@ -114,25 +115,13 @@ def add_input_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--obs-sampling", choices=("stride", "random"), default="stride",
                    help="how the env reduces the visible points to the observed cloud (default stride: "
                         "deterministic; random: a seeded random subset, as runs before it)")
-    p.add_argument("--agent-kwargs", type=_json_object, default=None, metavar="JSON",
+    p.add_argument("--agent-kwargs", type=json_object, default=None, metavar="JSON",
                    help='more agent settings, e.g. \'{"plan_arms": "acting", "voxel_anchor": "cloud"}\'')
     p.add_argument("--demos-dir", default=None, metavar="DIR",
                    help="take each task's demonstration file (same name as the shipped one) from DIR")
-    p.add_argument("--rope", type=_json_object, default=None, metavar="JSON",
+    p.add_argument("--rope", type=json_object, default=None, metavar="JSON",
                    help='the env\'s rope option, e.g. \'{"rolling_friction": 0}\' (the free-rolling rope of the '
                         'demonstrations recorded before session 19; give their files with --demos-dir)')
-
-
-def _json_object(text: str) -> dict[str, Any]:
-    import json
-
-    try:
-        v = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise argparse.ArgumentTypeError(f"not JSON: {e}") from None
-    if not isinstance(v, dict):
-        raise argparse.ArgumentTypeError(f"a JSON object expected, got {text!r}")
-    return v
 
 
 def input_from_args(args: argparse.Namespace) -> dict[str, Any]:

@@ -182,12 +182,12 @@ def main(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench evaluate``."""
-    from benchmarks.agent_input import _json_object
+    from policies.cli_types import json_object
 
     p = sub.add_parser("evaluate", help="evaluate any policy on shipped evaluation sets")
     p.add_argument("--policy", required=True,
                    help="agent, replay, random, oracle, or package.module:Class (docs/policies.md)")
-    p.add_argument("--policy-kwargs", type=_json_object, default=None, metavar="JSON",
+    p.add_argument("--policy-kwargs", type=json_object, default=None, metavar="JSON",
                    help="keyword arguments of the policy's constructor")
     p.add_argument("--label", help="the policy's name in the results and the leaderboard (default: --policy)")
     p.add_argument("--tasks", required=True, type=argtypes.choice_list(argtypes.registered_tasks, "tasks"))
@@ -203,7 +203,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--resume", action="store_true", help="keep the finished episodes in --out")
     p.add_argument("--overwrite", action="store_true", help="replace a run in --out")
     p.add_argument("--evalsets", type=Path, help="a folder of <task>.h5 evaluation set files (default: the shipped)")
-    p.add_argument("--env-kwargs", type=_json_object, default=None, metavar="JSON",
+    p.add_argument("--env-kwargs", type=json_object, default=None, metavar="JSON",
                    help="keyword arguments of the env (e.g. '{\"rope\": {\"rolling_friction\": 0.006}}')")
     p.set_defaults(func=main)
 

@@ -216,7 +216,7 @@ def main(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench select-demo``."""
     import lfd_env
-    from benchmarks.agent_input import _json_object
+    from policies.cli_types import json_object
 
     p = sub.add_parser("select-demo", help="choose a task's demonstration among candidates by transfer "
                                            "success on validation trials")
@@ -232,6 +232,6 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--resume", action="store_true", help="keep the finished trials in --out")
     p.add_argument("--overwrite", action="store_true", help="replace a run in --out")
     p.add_argument("--write", type=Path, help="write the chosen demonstration to this file")
-    p.add_argument("--agent-kwargs", type=_json_object, default=None, metavar="JSON",
+    p.add_argument("--agent-kwargs", type=json_object, default=None, metavar="JSON",
                    help="agent settings (as for lfd-bench perturbation)")
     p.set_defaults(func=main)

@@ -23,6 +23,7 @@ import lfd_env
 from lfd_env.demos import DemoFileError, load_demos, save_demos
 from lfd_env.demos.format import check_library
 from lfd_env.demos.recorder import record_episode, replay
+from policies.cli_types import json_object
 from policies.scripted import demonstrators
 
 #: The scripted demonstrator of each task.
@@ -89,18 +90,6 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"a number expected, got {text!r}") from None
     if not (np.isfinite(v) and v > 0):
         raise argparse.ArgumentTypeError(f"a finite number > 0 expected, got {text!r}")
-    return v
-
-
-def _json_dict(text: str) -> dict:
-    import json
-
-    try:
-        v = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise argparse.ArgumentTypeError(f"not JSON: {e}") from None
-    if not isinstance(v, dict):
-        raise argparse.ArgumentTypeError(f"a JSON object expected, got {text!r}")
     return v
 
 
@@ -279,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--joint-transit", type=_positive_float, default=None, metavar="RAD",
                    help="move an open gripper's arm to a keyframe on another IK branch in joint space "
                         "(policies.scripted.motion.plan_segment's joint_transit; default: off)")
-    r.add_argument("--rope", type=_json_dict, default=None, metavar="JSON",
+    r.add_argument("--rope", type=json_object, default=None, metavar="JSON",
                    help='the env\'s rope option, e.g. \'{"rolling_friction": 0}\' (stored in the file)')
     r.set_defaults(func=_record)
     rp = sub.add_parser("replay", help="re-execute demonstrations from their start states")
