@@ -1,6 +1,6 @@
 """The head camera's point cloud: depth + segmentation rendering, back-projected into the base frame.
 
-Rays (``mj_ray``) do not see flexes, the renderer does (DESIGN.md), so the cloud comes from the
+Rays (``mj_ray``) do not see flexes, the renderer does (docs/simulation.md), so the cloud comes from the
 renderer's depth and segmentation images. MuJoCo's depth image is the distance along the
 camera's optical axis, in metres.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-#: Reference: PR2.md, Kinect range 0.01..5 m.
+#: The Kinect's depth range (docs/robot.md).
 KINECT_RANGE = (0.01, 5.0)  # m
 #: Multisamples of the head camera's offscreen buffer (the scene's own, 4, stays for pictures).
 OBSERVATION_OFFSAMPLES = 0

@@ -2,7 +2,7 @@
 
 The policy sends targets at the control rate (10 Hz by default). Between two actions the
 servo setpoint of every joint moves toward its target no faster than the joint's velocity limit
-(PR2.md); the position servos get the setpoint's velocity as feed-forward.
+(docs/robot.md); the position servos get the setpoint's velocity as feed-forward.
 """
 
 from __future__ import annotations

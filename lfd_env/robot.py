@@ -15,12 +15,12 @@ ARM_JOINTS = ("shoulder_pan", "shoulder_lift", "upper_arm_roll", "elbow_flex",
 CONTINUOUS = ("forearm_roll", "wrist_roll")
 #: Range used to map actions onto continuous joints (rad). They have no physical limit.
 CONTINUOUS_RANGE = (-2 * np.pi, 2 * np.pi)
-#: Reference: PR2.md velocity limits, 0.6 x (3.48, 3.47, 5.45, 5.5, 6, 5.13, 6) rad/s.
+#: 60 % of the PR2 description's velocity limits (3.48, 3.47, 5.45, 5.5, 6, 5.13, 6) rad/s (docs/robot.md).
 ARM_VELOCITY_LIMITS = 0.6 * np.array([3.48, 3.47, 5.45, 5.5, 6.0, 5.13, 6.0])  # rad/s
 #: Gap between the finger pads (m); the model has one slide joint per pad, each moving gap/2.
 GRIPPER_GAP_RANGE = (0.0, 0.09)  # m
 GRIPPER_GAP_SPEED = 0.2  # m/s, our choice (the real gripper closes in about half a second)
-#: A gripper commanded below this gap counts as "closed" (PAPER_FACTS: closed below 4 cm).
+#: A gripper commanded below this gap counts as "closed" (the paper's code: closed below 4 cm, docs/original_code.md).
 GRIPPER_CLOSED_BELOW = 0.04  # m
 
 

@@ -1,11 +1,11 @@
 """The rope: a 1D flexcomp discrete elastic rod, its parameters and its MJCF.
 
-Physical parameters (see DESIGN.md's measurements on MuJoCo 4.0.1):
+Physical parameters (measurements on MuJoCo 4.0.1: docs/simulation.md, docs/rope.md):
 
 - length 1.2 m: the PR2 reaches a table top-down within about 0.8 m of its shoulder axes, and
   the Kinect sees about 1.1 m across the table there, so the rope must lie within about
   0.3 x 1.1 m to be both reachable and seen whole; a 1.2 m rope does so in a gentle wave
-  (bend radius above 25 cm), a 1.5 m rope only in curls of 6 cm radius. DESIGN's rope-handling
+  (bend radius above 25 cm), a 1.5 m rope only in curls of 6 cm radius. The rope-handling
   measurements (loops, tails of 35-40 cm) were made with 1.2 m;
 - radius 6 mm (1.2 cm thick, like the paper's rope), 64 vertices (1.9 cm apart: about 1.6
   diameters, so a tied knot's strands can lie against each other);

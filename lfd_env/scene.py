@@ -14,7 +14,7 @@ import numpy as np
 from lfd_env.paths import asset_path
 from lfd_env.rope import RopeParams, rope_xml
 
-TIMESTEP = 0.002  # s: the rod and contact settings were measured at 2 ms (DESIGN.md)
+TIMESTEP = 0.002  # s: the rod and contact settings were measured at 2 ms (docs/simulation.md)
 
 
 @dataclass(frozen=True)

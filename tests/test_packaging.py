@@ -35,3 +35,19 @@ def test_ci_tests_the_installed_wheel():
         return
     assert "site-packages" in lfd_env.__file__, lfd_env.__file__
     assert "site-packages" in str(asset_path("pr2", "pr2.xml"))
+
+
+def test_code_cites_only_docs_in_the_repo():
+    """Modules and assets cite docs/*.md that exist, never notes outside the repository."""
+    import re
+
+    outside = re.compile(r"\b(DESIGN\.md|PR2\.md|PAPER_FACTS(\.md)?|shared/)")
+    cited = re.compile(r"docs/([\w.-]+\.md)")
+    for top in ("lfd_env", "policies", "benchmarks", "assets"):
+        for path in (ROOT / top).rglob("*"):
+            if path.suffix not in (".py", ".xml") or "results" in path.parts:
+                continue
+            text = path.read_text()
+            assert not outside.search(text), f"{path.relative_to(ROOT)} cites a note outside the repository"
+            for name in cited.findall(text):
+                assert (ROOT / "docs" / name).is_file(), f"{path.relative_to(ROOT)} cites docs/{name}, which does not exist"

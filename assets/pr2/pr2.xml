@@ -2,12 +2,12 @@
   PR2 (Willow Garage) for lfd-env: torso, head with Kinect, two 7-DOF arms, parallel grippers.
   Minimum MuJoCo version: 4.0.1.
 
-  Derived from the public pr2_description URDF/xacro figures collected in shared/PR2.md:
-    1. Kinematic chain: joint names, origins, axes and limits exactly as the datasheet (PR2.md tables).
+  Derived from the public pr2_description URDF/xacro figures (docs/robot.md):
+    1. Kinematic chain: joint names, origins, axes and limits exactly as the datasheet (docs/robot.md).
     2. Masses from the datasheet; inertias are rough boxes around each link (untuned).
     3. Collision geometry: primitives (capsules, cylinders, boxes) around each link (simplified shapes).
-    4. Gripper: two prismatic pads sharing one command instead of the mimicked finger linkage (PR2.md allows
-       a single prismatic gap); the gap between the pads is 0..0.09 m.
+    4. Gripper: two prismatic pads sharing one command instead of the mimicked finger linkage (docs/robot.md; a simplification:
+       one prismatic gap); the gap between the pads is 0..0.09 m.
     5. Actuators: position servos named after their joints, force limited by the datasheet's effort limits;
        gains are ours (untuned to the real robot). Every robot body has gravity compensation (gravcomp=1), as the
        real arms have a passive spring counterbalance.
@@ -30,7 +30,7 @@
       <default class="visual">
         <geom group="2" contype="0" conaffinity="0" rgba="0.3 0.3 0.32 1"/>
       </default>
-      <!-- Reference: PR2.md effort limits 30 N m (first five arm joints), 10 N m (wrists); armature is ours. -->
+      <!-- Reference: docs/robot.md effort limits 30 N m (first five arm joints), 10 N m (wrists); armature is ours. -->
       <default class="pan"><joint axis="0 0 1" armature="0.5"/></default>
       <default class="lift"><joint axis="0 1 0" armature="0.5"/></default>
       <default class="uroll"><joint axis="1 0 0" armature="0.2"/></default>
@@ -80,10 +80,10 @@
           </body>
         </body>
 
-      <!-- Right arm. Reference: pr2_description shoulder/upper_arm/forearm/gripper macros (PR2.md). -->
+      <!-- Right arm. Reference: pr2_description shoulder/upper_arm/forearm/gripper macros (docs/robot.md). -->
       <body name="r_shoulder_pan_link" pos="0 -0.188 0" gravcomp="1">
         <inertial pos="-0.001 0 -0.1" mass="25.8" diaginertia="0.87 0.87 0.2"/>  <!-- Reference: mass 25.8 kg -->
-        <joint name="r_shoulder_pan_joint" class="pan" range="-2.2854 0.7146"/>  <!-- Reference: limits PR2.md -->
+        <joint name="r_shoulder_pan_joint" class="pan" range="-2.2854 0.7146"/>  <!-- Reference: limits docs/robot.md -->
         <geom name="r_shoulder_pan_col" class="collision" type="cylinder" size="0.08 0.14" pos="0.02 0 -0.1"/>
         <body name="r_shoulder_lift_link" pos="0.1 0 0" gravcomp="1">
           <inertial pos="0.02 0 -0.03" mass="2.75" diaginertia="0.021 0.021 0.01"/>  <!-- Reference: 2.75 kg -->
@@ -112,13 +112,13 @@
                       <body name="r_wrist_roll_link" gravcomp="1">
                         <inertial pos="0 0 0" mass="0.1" diaginertia="0.0005 0.0005 0.0005"/>
                         <joint name="r_wrist_roll_joint" class="wroll"/>  <!-- continuous -->
-                        <!-- Gripper: palm at the wrist_roll origin (PR2.md). -->
+                        <!-- Gripper: palm at the wrist_roll origin (docs/robot.md). -->
                         <body name="r_gripper_palm_link" gravcomp="1">
                           <inertial pos="0.06 0 0" mass="0.58" diaginertia="0.0005 0.001 0.001"/>  <!-- Reference: 0.58 kg -->
                           <geom name="r_gripper_palm_col" class="collision" type="box" size="0.045 0.04 0.025" pos="0.06 0 0"/>
                           <site name="r_gripper_tool_frame" pos="0.18 0 0" size="0.006" rgba="0 1 0 1" group="4"/>  <!-- Reference: palm + (0.18, 0, 0) -->
                           <!-- Fingers: one prismatic joint per pad, both driven by the same command; the gap between pads
-                               is 0..0.09 m (PR2.md). The finger pivot sits at palm + 0.07691; pads span x 0.155..0.195. -->
+                               is 0..0.09 m (docs/robot.md). The finger pivot sits at palm + 0.07691; pads span x 0.155..0.195. -->
                           <body name="r_gripper_l_finger_link" pos="0 0 0" gravcomp="1">
                             <inertial pos="0.15 0.01 0" mass="0.214" diaginertia="0.0001 0.0001 0.0001"/>  <!-- Reference: finger 0.17 + tip 0.044 kg -->
                             <joint name="r_gripper_l_finger_joint" class="finger" axis="0 1 0"/>
@@ -142,10 +142,10 @@
         </body>
       </body>
 
-      <!-- Left arm. Reference: pr2_description shoulder/upper_arm/forearm/gripper macros (PR2.md). -->
+      <!-- Left arm. Reference: pr2_description shoulder/upper_arm/forearm/gripper macros (docs/robot.md). -->
       <body name="l_shoulder_pan_link" pos="0 0.188 0" gravcomp="1">
         <inertial pos="-0.001 0 -0.1" mass="25.8" diaginertia="0.87 0.87 0.2"/>  <!-- Reference: mass 25.8 kg -->
-        <joint name="l_shoulder_pan_joint" class="pan" range="-0.7146 2.2854"/>  <!-- Reference: limits PR2.md -->
+        <joint name="l_shoulder_pan_joint" class="pan" range="-0.7146 2.2854"/>  <!-- Reference: limits docs/robot.md -->
         <geom name="l_shoulder_pan_col" class="collision" type="cylinder" size="0.08 0.14" pos="0.02 0 -0.1"/>
         <body name="l_shoulder_lift_link" pos="0.1 0 0" gravcomp="1">
           <inertial pos="0.02 0 -0.03" mass="2.75" diaginertia="0.021 0.021 0.01"/>  <!-- Reference: 2.75 kg -->
@@ -174,13 +174,13 @@
                       <body name="l_wrist_roll_link" gravcomp="1">
                         <inertial pos="0 0 0" mass="0.1" diaginertia="0.0005 0.0005 0.0005"/>
                         <joint name="l_wrist_roll_joint" class="wroll"/>  <!-- continuous -->
-                        <!-- Gripper: palm at the wrist_roll origin (PR2.md). -->
+                        <!-- Gripper: palm at the wrist_roll origin (docs/robot.md). -->
                         <body name="l_gripper_palm_link" gravcomp="1">
                           <inertial pos="0.06 0 0" mass="0.58" diaginertia="0.0005 0.001 0.001"/>  <!-- Reference: 0.58 kg -->
                           <geom name="l_gripper_palm_col" class="collision" type="box" size="0.045 0.04 0.025" pos="0.06 0 0"/>
                           <site name="l_gripper_tool_frame" pos="0.18 0 0" size="0.006" rgba="0 1 0 1" group="4"/>  <!-- Reference: palm + (0.18, 0, 0) -->
                           <!-- Fingers: one prismatic joint per pad, both driven by the same command; the gap between pads
-                               is 0..0.09 m (PR2.md). The finger pivot sits at palm + 0.07691; pads span x 0.155..0.195. -->
+                               is 0..0.09 m (docs/robot.md). The finger pivot sits at palm + 0.07691; pads span x 0.155..0.195. -->
                           <body name="l_gripper_l_finger_link" pos="0 0 0" gravcomp="1">
                             <inertial pos="0.15 0.01 0" mass="0.214" diaginertia="0.0001 0.0001 0.0001"/>  <!-- Reference: finger 0.17 + tip 0.044 kg -->
                             <joint name="l_gripper_l_finger_joint" class="finger" axis="0 1 0"/>
@@ -208,7 +208,7 @@
   </worldbody>
 
   <actuator>
-    <!-- Position servos named after their joints. Reference for force limits: PR2.md effort limits. -->
+    <!-- Position servos named after their joints. Reference for force limits: docs/robot.md effort limits. -->
     <position name="torso_lift_joint" joint="torso_lift_joint" kp="100000" kv="10000" forcerange="-10000 10000" class="pr2"/>
     <position name="head_pan_joint" joint="head_pan_joint" kp="200" kv="10" class="pr2"/>
     <position name="head_tilt_joint" joint="head_tilt_joint" kp="200" kv="10" class="pr2"/>

@@ -40,7 +40,7 @@ from policies.registration.tps import ThinPlateSpline, tps_fit, tps_interpolate
 
 @dataclass(frozen=True)
 class RpmSettings:
-    """Parameters of :func:`tps_rpm_bij` (defaults: the original code's, PAPER_FACTS.md).
+    """Parameters of :func:`tps_rpm_bij` (defaults: the original code's, docs/original_code.md).
 
     Attributes:
         n_iter: annealing iterations.

@@ -1,6 +1,6 @@
 """Sequential convex programming with a trust region and an increasing collision penalty.
 
-The scheme of the original trajopt (PAPER_FACTS.md): linearise, solve the convex subproblem
+The scheme of the original trajopt (docs/original_code.md): linearise, solve the convex subproblem
 inside a box trust region, accept the step if the true merit improved by at least a quarter of
 what the model predicted (then grow the box x1.5), else shrink the box x0.1 and re-solve;
 stop when the predicted improvement is negligible or the box is tiny. If the safety distance
@@ -21,7 +21,7 @@ from policies.trajopt.problem import Evaluation, TrajectoryProblem
 
 @dataclass(frozen=True)
 class SQPSettings:
-    """Parameters of the SQP loop (defaults: the original trajopt's, PAPER_FACTS.md).
+    """Parameters of the SQP loop (defaults: the original trajopt's, docs/original_code.md).
 
     Attributes:
         trust_size: initial half-width of the box trust region on each joint step (rad).
