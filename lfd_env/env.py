@@ -61,6 +61,17 @@ def _render_modes() -> list[str]:
     return ["rgb_array", "human"] if has_display() else ["rgb_array"]
 
 
+def task_metrics(info: dict[str, Any]) -> dict[str, Any]:
+    """The task's own metrics in a step's ``info`` (e.g. ``knot_type``, ``clove_hitch``): every
+    entry but the ones all tasks share (:attr:`LfdEnv.GENERIC_INFO`), as JSON-friendly scalars."""
+    out: dict[str, Any] = {}
+    for k, v in info.items():
+        if k in LfdEnv.GENERIC_INFO:
+            continue
+        out[k] = v.item() if isinstance(v, np.generic) else v
+    return out
+
+
 def rope_params(env: Any, overrides: dict[str, Any]) -> Any:
     """The task's (``env``: an env or its class) :class:`lfd_env.rope.RopeParams` with the fields in ``overrides`` replaced.
 
@@ -576,6 +587,9 @@ class LfdEnv(gym.Env):
         if self.obs_mode == "state":
             obs.update(self._state_obs())
         return obs
+
+    #: Keys of ``info`` that every task has; the rest are the task's own metrics (:func:`task_metrics`).
+    GENERIC_INFO = ("is_success", "physics_error", "visible_points", "holding", "grasp_events")
 
     def _info(self, ev: dict[str, Any], physics_error: str | None) -> dict[str, Any]:
         info = {k: v for k, v in ev.items() if k != "success"}

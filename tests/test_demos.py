@@ -11,6 +11,7 @@ import pytest
 import policies
 from lfd_env.demos import DemoFileError, load_demos, save_demos
 from lfd_env.demos.recorder import record_episode, replay
+from lfd_env.paths import asset_path
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +45,18 @@ def test_save_load_round_trip(recorded):
     for name in ("look_points", "state", "actions", "joints", "tool_poses", "gripper"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert lib.demos[0].attrs["seed"] == 3 and lib.attrs["command"] == "test"
+    # The task's own end metrics, generic (the knot tasks report knot_type), survive the file.
+    assert lib.demos[0].final_info == demo.final_info and "knot_type" in demo.final_info
+    assert not {"is_success", "holding", "grasp_events"} & set(demo.final_info)
+
+
+def test_final_info_of_files_recorded_before_it():
+    from lfd_env.demos import Demonstration
+
+    assert Demonstration([], {"final_knot_type": "3_1"}).final_info == {"knot_type": "3_1"}
+    assert Demonstration([], {}).final_info == {}
+    shipped = load_demos(asset_path("demos", "overhand.h5"))
+    assert shipped.demos[0].final_info == {"knot_type": "3_1"}
 
 
 def test_replay_is_bit_exact(recorded):

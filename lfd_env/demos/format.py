@@ -4,8 +4,10 @@ Layout (``h5py`` groups and datasets)::
 
     /                       attrs: format="lfd-env demonstrations", format_version=1, task_id,
                                    created, command, versions (JSON)
-    /demo_000               attrs: seed, demonstrator, success, final_knot_type (if any), and what
-                                   the demonstrator chose, if it reports it (record_attrs)
+    /demo_000               attrs: seed, demonstrator, success, final_info (JSON: the task's own
+                                   metrics at the end, e.g. knot_type; files before it hold
+                                   final_knot_type), and what the demonstrator chose, if it
+                                   reports it (record_attrs)
         final_points  (N, 3)  float32  the cloud after the last segment (the "done" look)
         final_state   (S,)    float64  the environment state then
     /demo_000/seg_00        attrs: name, index
@@ -79,6 +81,16 @@ class Demonstration:
     attrs: dict[str, Any] = field(default_factory=dict)
     final_points: np.ndarray | None = None
     final_state: np.ndarray | None = None
+
+    @property
+    def final_info(self) -> dict[str, Any]:
+        """The task's own metrics at the demonstration's end (``lfd_env.env.task_metrics``),
+        from ``final_info``, or from ``final_knot_type`` in files recorded before it."""
+        raw = self.attrs.get("final_info")
+        if raw is not None:
+            return dict(json.loads(raw)) if isinstance(raw, str) else dict(raw)
+        kt = self.attrs.get("final_knot_type")
+        return {"knot_type": str(kt)} if kt else {}
 
 
 @dataclass

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from lfd_env.demos.format import Demonstration, DemoLibrary, Segment, check_library
+from lfd_env.env import task_metrics
 
 
 @dataclass
@@ -24,9 +25,14 @@ class ReplayResult:
 
     demo: int
     success: bool
-    knot_type: str | None
+    info: dict[str, Any]  # the task's own metrics at the end (lfd_env.env.task_metrics), e.g. knot_type
     steps: int
     physics_error: str | None
+
+    @property
+    def knot_type(self) -> str | None:
+        """The knot tasks' ``knot_type`` at the end (None for a task that reports none)."""
+        return self.info.get("knot_type")
 
 
 def record_episode(env: Any, policy: Any, seed: int, *, segment_names: tuple[str, ...] = (),
@@ -73,7 +79,7 @@ def record_episode(env: Any, policy: Any, seed: int, *, segment_names: tuple[str
     demo = Demonstration([Segment(**{k: np.array(v) if isinstance(v, list) else v for k, v in s.items()})
                           for s in segments],
                          {"seed": int(seed), "success": bool(info.get("is_success", False)),
-                          "final_knot_type": str(info.get("knot_type", ""))},
+                          "final_info": task_metrics(info)},
                          final_points=obs["points"].copy(), final_state=env.get_state())
     return demo, info
 
@@ -120,8 +126,8 @@ def replay(env: Any, library: DemoLibrary, demo: int,
             if on_step is not None:
                 on_step(env)
             if truncated:
-                return ReplayResult(demo, False, info.get("knot_type"), steps, info.get("physics_error"))
-    return ReplayResult(demo, bool(info.get("is_success")), info.get("knot_type"), steps, info.get("physics_error"))
+                return ReplayResult(demo, False, task_metrics(info), steps, info.get("physics_error"))
+    return ReplayResult(demo, bool(info.get("is_success")), task_metrics(info), steps, info.get("physics_error"))
 
 
 def relook(env: Any, library: DemoLibrary) -> DemoLibrary:

@@ -173,7 +173,7 @@ def _record(args: argparse.Namespace) -> int:
         chosen = policy.record_attrs() if hasattr(policy, "record_attrs") else {}
         demo.attrs.update(chosen)
         print(f"seed {seed}: {'success' if demo.attrs['success'] else 'FAILURE'} "
-              f"(knot {demo.attrs['final_knot_type']}, {len(demo.segments)} segments, "
+              f"({_metrics(demo.final_info)}, {len(demo.segments)} segments, "
               f"{sum(s.steps for s in demo.segments)} steps"
               + "".join(f", {k} {v}" for k, v in chosen.items()) + ")", flush=True)
         demo.attrs["demonstrator"] = spec
@@ -191,6 +191,11 @@ def _record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _metrics(info: dict) -> str:
+    """A task's end metrics for a line of output, e.g. ``knot_type 3_1``."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(info.items())) or "no task metrics"
+
+
 def _replay(args: argparse.Namespace) -> int:
     lib, env = _load(args.file, args.demo)
     ids = [args.demo] if args.demo is not None else range(len(lib.demos))
@@ -199,7 +204,7 @@ def _replay(args: argparse.Namespace) -> int:
         r = replay(env, lib, i)
         n_ok += r.success
         print(f"demo {i} (seed {lib.demos[i].attrs.get('seed')}): {'success' if r.success else 'FAILURE'}, "
-              f"knot {r.knot_type}, {r.steps} steps" + (f", physics error {r.physics_error}" if r.physics_error else ""))
+              f"{_metrics(r.info)}, {r.steps} steps" + (f", physics error {r.physics_error}" if r.physics_error else ""))
     print(f"{n_ok}/{len(list(ids))} replays succeeded")
     return 0 if n_ok == len(list(ids)) else 1
 
