@@ -18,9 +18,11 @@ from policies.lfd.agent import INTERPOLATIONS
 from policies.cli_types import json_object
 from policies.registration import check_min_fraction
 
-#: What acts in an episode: the paper's agent, or its demonstration replayed blind
-#: (:class:`policies.replay.OpenLoopReplay`, a baseline).
-POLICIES = ("agent", "replay")
+#: What acts in an episode: the paper's agent, its demonstration replayed blind
+#: (:class:`policies.replay.OpenLoopReplay`, a baseline), or the agent registering with the rope's
+#: true correspondences (:class:`policies.lfd.true_correspondence.TrueCorrespondenceAgent`, a
+#: privileged diagnostic: what the agent would tie with a perfect registration).
+POLICIES = ("agent", "replay", "true_correspondence")
 
 #: The agent's voxel size (m) in runs stored before the voxel size was part of the input.
 STORED_VOXEL = 0.02
@@ -92,6 +94,9 @@ def describe_input(inp: dict[str, Any]) -> str:
     extra = "".join(f"; {k} {v}" for k, v in (inp.get("agent") or {}).items())
     demos = f"; demonstrations from {inp['demos_dir']}" if inp.get("demos_dir") else ""
     demos += "".join(f"; rope {k} {v}" for k, v in (inp.get("rope") or {}).items())
+    if inp["policy"] == "true_correspondence":
+        return (f"registration from the rope's true correspondences (privileged, a diagnostic); "
+                f"{inp['interpolation']} joint interpolation{extra}{demos}")
     return (f"observed cloud: {pts}, {inp['obs_sampling']} sampling; {100 * inp['voxel']:g} cm voxels, {keep}; "
             f"{inp['interpolation']} joint interpolation{extra}{demos}")
 
@@ -106,7 +111,8 @@ def add_input_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--voxel", type=voxel, default=None,
                    help=f"the agent's voxel size in m (default: its own, {AgentSettings().voxel:g})")
     p.add_argument("--policy", choices=POLICIES, default="agent",
-                   help="the paper's agent (default), or the demonstration replayed blind (a baseline)")
+                   help="the paper's agent (default), the demonstration replayed blind (a baseline), or "
+                        "the agent registering with the rope's true correspondences (privileged; a diagnostic)")
     p.add_argument("--interpolation", choices=INTERPOLATIONS, default=None,
                    help=f"how the agent fills in the joints between optimised steps (default: its own, "
                         f"{AgentSettings().interpolation})")

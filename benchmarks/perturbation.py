@@ -169,6 +169,14 @@ def summarise(results: list[dict[str, Any]], tasks: list[str], distances: list[f
     return rows
 
 
+def _agent_class(inp: dict[str, Any]) -> str:
+    """Which agent acted, for the tables' header."""
+    if stored_input(inp)["policy"] == "true_correspondence":
+        return ("policies.lfd.true_correspondence.TrueCorrespondenceAgent (privileged diagnostic: registration "
+                "from the rope's true vertex correspondences, not the paper's agent)")
+    return "policies.lfd.TrajectoryTransferAgent"
+
+
 def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: list[float], trials: int,
                  seed: int, out: Path, header: dict[str, Any] | None = None, notes: Sequence[str] = (),
                  inp: dict[str, Any] | None = None) -> None:
@@ -193,7 +201,7 @@ def write_tables(results: list[dict[str, Any]], tasks: list[str], distances: lis
              f"Trials per cell: {trials} (the paper: {PAPER_TRIALS}); base seed {seed}; "
              + ("policy: policies.replay.OpenLoopReplay, the task's shipped demonstration's actions replayed "
                 "blind (a baseline, not the agent)." if stored_input(inp)["policy"] == "replay" else
-                "agent: policies.lfd.TrajectoryTransferAgent, sequential mode, the task's shipped "
+                f"agent: {_agent_class(inp)}, sequential mode, the task's shipped "
                 f"demonstration; {describe_input(inp)}."), "",
              "| task | d_pert | success | rate | 95 % interval (Wilson) | paper (real PR2) | failures |",
              "|---|---|---|---|---|---|---|"]

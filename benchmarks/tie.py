@@ -29,6 +29,7 @@ from lfd_env.demos.format import check_library
 from lfd_env.paths import asset_path
 from lfd_env.video import DEFAULT_VIEW_SIZE, VideoFrames, frame_interval
 from policies.lfd import ObjectOutOfView, TrajectoryTransferAgent
+from policies.lfd.true_correspondence import TrueCorrespondenceAgent
 from policies.replay import OpenLoopReplay
 
 #: The shipped demonstration file of each task (from the task catalogue).
@@ -115,8 +116,8 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
         agent: Any = OpenLoopReplay(env, lib, demo)
     else:
         extra = {k: v for k, v in (("voxel", voxel), ("interpolation", interpolation)) if v is not None}
-        agent = TrajectoryTransferAgent(env, lib, mode=mode, demo=demo, voxel_min_fraction=voxel_min_fraction,
-                                        **extra, **(agent or {}))
+        cls = TrueCorrespondenceAgent if policy == "true_correspondence" else TrajectoryTransferAgent
+        agent = cls(env, lib, mode=mode, demo=demo, voxel_min_fraction=voxel_min_fraction, **extra, **(agent or {}))
     if video_fps:
         frame_every = frame_interval(video_fps, 1.0 / env.control_dt)
     frames: list[np.ndarray] = []
@@ -186,7 +187,9 @@ def main(args: argparse.Namespace) -> int:
     from lfd_env.video import write_video
 
     demos = Path(args.demos) if args.demos else shipped_demos(args.task)
-    who = "the demonstration replayed blind" if args.policy == "replay" else f"the paper's agent ({args.mode})"
+    who = {"replay": "the demonstration replayed blind",
+           "true_correspondence": "the agent with the rope's true correspondences (privileged diagnostic)"}.get(
+        args.policy, f"the paper's agent ({args.mode})")
     print(f"{args.task}: {who} from demonstration {args.demo} of {demos.name}, "
           f"rope perturbed by {args.perturb * 100:.0f} cm (seed {args.seed})", flush=True)
     try:

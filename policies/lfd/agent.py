@@ -247,9 +247,7 @@ class TrajectoryTransferAgent:
             return
         seg = self.library.demos[demo].segments[k]
         t0 = time.perf_counter()
-        x = voxel_downsample(np.asarray(seg.look_points, dtype=float), s.voxel, s.voxel_min_fraction, s.voxel_anchor)
-        reg = tps_rpm_bij(x, y, self._transfer_settings)
-        poses = warp_poses(reg.f, seg.tool_poses)
+        poses = warp_poses(self._register(seg, y), seg.tool_poses)
         t1 = time.perf_counter()
         joints, report, contact = self._optimise(seg, poses, observation)
         t2 = time.perf_counter()
@@ -263,6 +261,13 @@ class TrajectoryTransferAgent:
         self.warped.append(poses)
         self.reports.append(report)
         self._step = 0
+
+    def _register(self, seg: Segment, y: np.ndarray) -> Any:
+        """The warp f from the segment's demonstration scene onto the observed one (``y``: the
+        observed cloud, downsampled): TPS-RPM of the segment's look onto it."""
+        s = self.settings
+        x = voxel_downsample(np.asarray(seg.look_points, dtype=float), s.voxel, s.voxel_min_fraction, s.voxel_anchor)
+        return tps_rpm_bij(x, y, self._transfer_settings).f
 
     def _finish(self, demo: int = -1, cost: float | None = None, n_points: int = 0) -> None:
         self.done = True
