@@ -166,6 +166,14 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     return out
 
 
+def output_stem(task: str, perturb: float, seed: int, policy: str = "agent") -> str:
+    """The file name stem of one ``lfd-bench tie`` run: task, perturbation (cm), seed, and the
+    policy unless it is the agent, so that runs differing in any of them do not overwrite each
+    other (e.g. ``overhandknot_3cm_seed0``)."""
+    who = "" if policy == "agent" else f"_{policy}"
+    return f"{task.split('-')[0].lower()}_{100 * perturb:g}cm_seed{seed}{who}"
+
+
 def rope_off_table(env: Any) -> float:
     """Fraction of the rope's vertices more than 2 cm below the table top (fallen off it)."""
     z = env.physics.rope_vertices("world")[:, 2]
@@ -205,7 +213,7 @@ def main(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     frames = res.pop("frames")
     fps = res.pop("video_fps")
-    stem = f"{args.task.split('-')[0].lower()}_seed{args.seed}"
+    stem = output_stem(args.task, args.perturb, args.seed, args.policy)
     video = None
     if frames:
         import imageio.v2 as imageio

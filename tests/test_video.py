@@ -92,7 +92,11 @@ def test_tie_writes_the_video_at_its_rate_or_none(tmp_path, monkeypatch, capsys)
     monkeypatch.setattr(tie, "run_episode", _fake_episode(8))
     assert main(["tie", "--video-fps", "5", "--out", str(tmp_path / "a")]) == 0
     assert "4 frames at 5 fps" in capsys.readouterr().out
-    assert (tmp_path / "a" / "overhandknot_seed0.mp4").exists()
+    assert (tmp_path / "a" / "overhandknot_3cm_seed0.mp4").exists()
     assert main(["tie", "--video-fps", "0", "--out", str(tmp_path / "b")]) == 0
     assert "no video" in capsys.readouterr().out
-    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["overhandknot_seed0.json"]
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["overhandknot_3cm_seed0.json"]
+    # Another perturbation or policy with the same seed does not overwrite it.
+    assert main(["tie", "--video-fps", "0", "--perturb", "0.1", "--policy", "replay", "--out", str(tmp_path / "b")]) == 0
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["overhandknot_10cm_seed0_replay.json",
+                                                                   "overhandknot_3cm_seed0.json"]
