@@ -10,8 +10,9 @@ ran but whose knot was not tied exits with 1.
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Callable, Sequence
+
+from policies.cli_types import named, finite_float, integer, positive_float
 
 #: The largest perturbation distance d_pert a command accepts (m): beyond it the five dragged
 #: points leave the table's reach.
@@ -25,46 +26,8 @@ class InputError(ValueError):
     ``lfd-bench`` as one ``error: ...`` line with exit status 2."""
 
 
-def _named(name: str, f: Callable) -> Callable:
-    f.__name__ = name  # argparse names the type in its message: "invalid <name> value"
-    return f
-
-
-def integer(minimum: int) -> Callable[[str], int]:
-    """An argparse type: an integer >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"an integer >= {minimum} expected, got {text!r}") from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
-        return v
-
-    return _named(f"integer >= {minimum}", parse)
-
-
 positive_int = integer(1)
 non_negative_int = integer(0)
-
-
-def _float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a number expected, got {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"a finite number expected, got {text!r}")
-    return v
-
-
-def positive_float(text: str) -> float:
-    """An argparse type: a finite number > 0."""
-    v = _float(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"a number > 0 expected, got {text!r}")
-    return v
 
 
 def name_list(text: str) -> list[str]:
@@ -79,7 +42,7 @@ def name_list(text: str) -> list[str]:
 
 def distance(text: str) -> float:
     """An argparse type: a perturbation distance in [0, :data:`MAX_DISTANCE`] m."""
-    v = _float(text)
+    v = finite_float(text)
     if not 0.0 <= v <= MAX_DISTANCE:
         raise argparse.ArgumentTypeError(f"a distance in [0, {MAX_DISTANCE:g}] m expected, got {text!r}")
     return v
@@ -87,7 +50,7 @@ def distance(text: str) -> float:
 
 def voxel(text: str) -> float:
     """An argparse type: a voxel size in (0, :data:`MAX_VOXEL`] m."""
-    v = _float(text)
+    v = finite_float(text)
     if not 0.0 < v <= MAX_VOXEL:
         raise argparse.ArgumentTypeError(f"a voxel size in (0, {MAX_VOXEL:g}] m expected, got {text!r}")
     return v
@@ -111,7 +74,7 @@ def float_list(item: Callable[[str], float], what: str) -> Callable[[str], list[
             raise argparse.ArgumentTypeError(f"{what} {twice} given twice in {text!r}")
         return out
 
-    return _named(f"comma-separated {what}", parse)
+    return named(f"comma-separated {what}", parse)
 
 
 distances = float_list(distance, "distances")
@@ -136,7 +99,7 @@ def choice_list(known: Sequence[str] | Callable[[], Sequence[str]], what: str) -
             raise argparse.ArgumentTypeError(f"{what} {twice} given twice")
         return parts
 
-    return _named(f"comma-separated {what}", parse)
+    return named(f"comma-separated {what}", parse)
 
 
 def seeds(text: str) -> list[int]:
@@ -149,7 +112,7 @@ def seeds(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
-seeds = _named("seeds", seeds)
+seeds = named("seeds", seeds)
 
 
 def registered_tasks() -> list[str]:

@@ -42,7 +42,7 @@ CONTROL_HZ = 10.0
 
 def _video_fps(text: str) -> float:
     """An argparse type: video frames per second, 0 (no video) or in (0, CONTROL_HZ]."""
-    v = argtypes._float(text)
+    v = argtypes.finite_float(text)
     if not 0.0 <= v <= CONTROL_HZ:
         raise argparse.ArgumentTypeError(f"frames per second in [0, {CONTROL_HZ:g}] expected "
                                          f"(at most one per control step), got {text!r}")

@@ -156,7 +156,7 @@ def test_demos_bad_arguments_are_usage_errors(capsys):
                        (["record", "--task", "OverhandKnot-v0", "--seeds", "5-2", "--out", "x.h5"], "ends before"),
                        (["record", "--task", "OverhandKnot-v0", "--seeds", "a", "--out", "x.h5"], "'a'"),
                        (["record", "--task", "Nope-v0", "--out", "x.h5"], "invalid choice"),
-                       (["replay", OVERHAND, "--demo", "-1"], "an integer >= 0 expected, got -1"),
+                       (["replay", OVERHAND, "--demo", "-1"], "must be >= 0, got -1"),
                        (["show", OVERHAND, "--every", "0"], ">= 1")):
         assert said in _usage_error(argv, capsys, parse)
 

@@ -23,7 +23,7 @@ import lfd_env
 from lfd_env.demos import DemoFileError, load_demos, save_demos
 from lfd_env.demos.format import check_library
 from lfd_env.demos.recorder import record_episode, replay
-from policies.cli_types import json_object
+from policies.cli_types import integer, json_object, positive_float
 from policies.scripted import demonstrators
 
 #: The scripted demonstrator of each task.
@@ -67,30 +67,6 @@ def seeds_arg(text: str) -> list[int]:
         return parse_seeds(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
-
-
-def _count(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"an integer >= {minimum} expected, got {text!r}") from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"an integer >= {minimum} expected, got {v}")
-        return v
-
-    parse.__name__ = f"integer >= {minimum}"
-    return parse
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a number expected, got {text!r}") from None
-    if not (np.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"a finite number > 0 expected, got {text!r}")
-    return v
 
 
 def _check_demo(path: Path, lib: object, demo: int | None) -> None:
@@ -270,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--demonstrator", help="policy spec package.module:Class (default: the task's)")
     r.add_argument("--keep-failures", action="store_true", help="also write demonstrations that failed")
-    r.add_argument("--joint-transit", type=_positive_float, default=None, metavar="RAD",
+    r.add_argument("--joint-transit", type=positive_float, default=None, metavar="RAD",
                    help="move an open gripper's arm to a keyframe on another IK branch in joint space "
                         "(policies.scripted.motion.plan_segment's joint_transit; default: off)")
     r.add_argument("--rope", type=json_object, default=None, metavar="JSON",
@@ -278,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_record)
     rp = sub.add_parser("replay", help="re-execute demonstrations from their start states")
     rp.add_argument("file", type=Path)
-    rp.add_argument("--demo", type=_count(0), help="only this demonstration (default: all)")
+    rp.add_argument("--demo", type=integer(0), help="only this demonstration (default: all)")
     rp.set_defaults(func=_replay)
     rl = sub.add_parser("relook", help="take each segment's look (point cloud) again with the env's camera, "
                                        "replaying the recorded actions (states and actions unchanged)")
@@ -287,10 +263,10 @@ def build_parser() -> argparse.ArgumentParser:
     rl.set_defaults(func=_relook)
     s = sub.add_parser("show", help="summarise a file and render a demonstration")
     s.add_argument("file", type=Path)
-    s.add_argument("--demo", type=_count(0), help="the demonstration to render (default 0)")
+    s.add_argument("--demo", type=integer(0), help="the demonstration to render (default 0)")
     s.add_argument("--video", type=Path, help="write a video (.mp4 or .gif) of the demonstration")
-    s.add_argument("--every", type=_count(1), default=1, help="keep every k-th frame (smaller files)")
-    s.add_argument("--width", type=_count(16), default=480, help="width of each of the two views (px)")
+    s.add_argument("--every", type=integer(1), default=1, help="keep every k-th frame (smaller files)")
+    s.add_argument("--width", type=integer(16), default=480, help="width of each of the two views (px)")
     s.set_defaults(func=_show)
     return p
 
