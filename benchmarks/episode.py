@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import time
 import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,68 @@ BUILTIN_POLICIES = {
 
 #: Why an episode ended without success (``None``: it succeeded).
 FAILURE_CAUSES = ("physics_error", "step_limit", "time_limit", "policy_done", "policy_error", "bad_action")
+
+
+@dataclass
+class LoopEnd:
+    """How :func:`run_loop` ended: env steps taken, the last observation and ``info`` (the
+    reset's if no step was taken), why it stopped, and the exception behind a ``policy_error``
+    or ``bad_action``."""
+
+    steps: int
+    obs: Any
+    info: dict[str, Any]
+    cause: str
+    error: BaseException | None = None
+
+
+#: Why :func:`run_loop` stops: the env's success (``terminated``), its truncation (a physics
+#: error, or the TimeLimit wrapper: ``step_limit``), a limit of the loop, or the policy.
+LOOP_ENDS = ("success", "physics_error", "step_limit", "time_limit", "policy_done", "policy_error", "bad_action")
+
+
+def run_loop(env: Any, policy: Any, obs: Any, info: dict[str, Any], *, max_steps: int | None = None,
+             time_limit: float | None = None, t0: float | None = None, stop_on_success: bool = True,
+             after_act: Callable[[int], None] | None = None,
+             after_step: Callable[[dict[str, Any], int], None] | None = None) -> LoopEnd:
+    """The project's one episode loop: ask ``policy`` for an action, step ``env``, until a stop.
+
+    Stops, in this order of checks: the wall time since ``t0`` passed ``time_limit`` s; ``max_steps``
+    env steps taken; ``policy.act`` raised (``policy_error``); the policy says it is ``done``
+    (checked after ``act``, which may finish it); ``env.step`` refused the action (a
+    ``ValueError``: ``bad_action``); the env truncated the episode (``physics_error`` if its info
+    names one, else ``step_limit``); the env reported success (``terminated``), unless
+    ``stop_on_success`` is False (Table 1's protocol: the agent runs to its end and the knot is
+    judged there). ``after_act(steps)`` runs after every successful ``act`` and ``after_step(info,
+    steps)`` after every env step, ``steps`` counting the env steps taken so far. Exceptions are
+    returned in :attr:`LoopEnd.error`, never raised.
+    """
+    t0 = time.perf_counter() if t0 is None else t0
+    steps = 0
+    while True:
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            return LoopEnd(steps, obs, info, "time_limit")
+        if max_steps is not None and steps >= max_steps:
+            return LoopEnd(steps, obs, info, "step_limit")
+        try:
+            action = policy.act(obs)
+        except Exception as e:  # the policy's own failure ends its episode
+            return LoopEnd(steps, obs, info, "policy_error", e)
+        if after_act is not None:
+            after_act(steps)
+        if getattr(policy, "done", False):
+            return LoopEnd(steps, obs, info, "policy_done")
+        try:
+            obs, _, terminated, truncated, info = env.step(action)
+        except ValueError as e:  # a malformed or non-finite action
+            return LoopEnd(steps, obs, info, "bad_action", e)
+        steps += 1
+        if after_step is not None:
+            after_step(info, steps)
+        if truncated:
+            return LoopEnd(steps, obs, info, "physics_error" if info.get("physics_error") else "step_limit")
+        if terminated and stop_on_success:
+            return LoopEnd(steps, obs, info, "success")
 
 
 def resolve_policy(policy: str, task: str, kwargs: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
@@ -91,32 +155,14 @@ def run_policy_episode(job: dict[str, Any]) -> dict[str, Any]:
             policy.reset(seed=int(job["seed"]))
         except Exception as e:  # checked before the run by `lfd-bench evaluate`; a late failure is the episode's
             cause, out["error"] = "policy_error", f"{type(e).__name__}: {e}"
-        limit = job.get("max_steps")
-        while cause is None:
-            if time.perf_counter() - t0 > job["time_limit"]:
-                cause = "time_limit"
-                break
-            if limit is not None and steps >= limit:
-                cause = "step_limit"
-                break
-            try:
-                action = policy.act(obs)
-            except Exception as e:  # the policy's own failure ends its episode, not the run
-                cause, out["error"] = "policy_error", f"{type(e).__name__}: {e}"
-                out["traceback"] = traceback.format_exc(limit=-3)
-                break
-            if getattr(policy, "done", False):
-                cause = "policy_done"
-                break
-            try:
-                obs, _, terminated, truncated, info = env.step(action)
-            except ValueError as e:  # a malformed or non-finite action
-                cause, out["error"] = "bad_action", str(e)
-                break
-            steps += 1
-            if terminated or truncated:
-                cause = "physics_error" if info.get("physics_error") else "step_limit"
-                break
+        if cause is None:
+            end = run_loop(env, policy, obs, info, max_steps=job.get("max_steps"), time_limit=job["time_limit"], t0=t0)
+            steps, info, cause = end.steps, end.info, end.cause
+            if end.cause == "policy_error":
+                out["error"] = f"{type(end.error).__name__}: {end.error}"
+                out["traceback"] = "".join(traceback.format_exception(end.error, limit=-3))
+            elif end.cause == "bad_action":
+                out["error"] = str(end.error)
         out["success"] = bool(info.get("is_success", False))
         out["failure"] = None if out["success"] else cause
         out["steps"] = steps

@@ -23,6 +23,7 @@ import numpy as np
 import lfd_env
 from lfd_env import catalogue
 from benchmarks import args as argtypes
+from benchmarks.episode import run_loop
 from benchmarks.agent_input import POLICIES, add_input_arguments, describe_input, input_from_args
 from lfd_env.demos import load_demos
 from lfd_env.demos.format import check_library
@@ -128,30 +129,27 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
 
     recorder = SegmentRecorder(env, lib.demos[demo])
     at = set(frame_steps or ())
+    misses = 0
+
+    def after_step(step_info: dict[str, Any], taken: int) -> None:
+        nonlocal misses
+        recorder.stepped(step_info)
+        misses += sum(e == "miss" for e in step_info.get("grasp_events", {}).values())
+        if (frame_every and taken % frame_every == 0) or taken in at:
+            grab()
+
     try:
         if frame_every or 0 in at:
             grab()
-        steps = 0
-        taken = 0  # env steps run (``steps`` also counts a last look that stopped the episode)
-        misses = 0
-        lost = None
-        for steps in range(1, max_steps + 1):
-            try:
-                action = agent.act(obs)
-            except ObjectOutOfView as e:  # the rope left the view: the agent cannot go on
-                lost = str(e)  # ``info`` is still the last step's: nothing has moved since
-                break
-            recorder.looked(agent, taken)
-            if agent.done:
-                break
-            obs, _, _, truncated, info = env.step(action)
-            taken += 1
-            recorder.stepped(info)
-            misses += sum(e == "miss" for e in info.get("grasp_events", {}).values())
-            if (frame_every and steps % frame_every == 0) or taken in at:
-                grab()
-            if truncated:
-                break
+        # Table 1's protocol: the agent runs to its end and the knot is judged there.
+        end = run_loop(env, agent, obs, info, max_steps=max_steps, stop_on_success=False,
+                       after_act=lambda taken: recorder.looked(agent, taken), after_step=after_step)
+        if end.error is not None and not isinstance(end.error, ObjectOutOfView):
+            raise end.error
+        # the rope left the view: the agent cannot go on (``info`` is still the last step's)
+        lost = str(end.error) if end.error is not None else None
+        info, taken = end.info, end.steps
+        steps = taken + (end.cause in ("policy_done", "policy_error"))  # a last look that stopped the episode counts
         if frame_every:
             grab()
     finally:
