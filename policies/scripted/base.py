@@ -42,8 +42,20 @@ class ScriptedDemonstrator:
     GUARD_REFINE = False
     #: Passed to :func:`policies.scripted.motion.plan_segment` (``joint_transit``, rad; None: off).
     JOINT_TRANSIT: float | None = None
+    #: Motion parameters a caller may change (``Class(env, name=value)``, ``lfd-demos record
+    #: --params``): name -> (segment index, keyword argument of that segment's keyframe
+    #: function). Unset ones keep the module's defaults, so the shipped demonstrations replay.
+    PARAMS: dict[str, tuple[int, str]] = {}
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, **params: float) -> None:
+        unknown = sorted(set(params) - set(self.PARAMS))
+        if unknown:
+            raise ValueError(f"{type(self).__name__} has no motion parameters {unknown}; "
+                             f"known: {sorted(self.PARAMS) or 'none'}")
+        for name, v in params.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise ValueError(f"motion parameter {name} must be a finite number, got {v!r}")
+        self.params = {k: float(v) for k, v in sorted(params.items())}
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         if self.env.obs_mode != "state":
             raise ValueError("scripted demonstrators read the rope state: make the env with obs_mode='state'")
@@ -62,6 +74,10 @@ class ScriptedDemonstrator:
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
         raise NotImplementedError
+
+    def segment_kwargs(self, k: int) -> dict[str, float]:
+        """The keyword arguments of segment ``k``'s keyframe function set by :attr:`params`."""
+        return {self.PARAMS[name][1]: v for name, v in self.params.items() if self.PARAMS[name][0] == k}
 
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The next joint-target action (pd_joint_pos)."""

@@ -123,13 +123,20 @@ def _record(args: argparse.Namespace) -> int:
                        **({"rope": args.rope} if args.rope is not None else {})).unwrapped
     except ValueError as e:  # a bad --rope
         raise InputError(f"--rope: {e}") from None
+    params = args.params or {}
     try:
-        policy = policies.make(spec, env)
+        policy = policies.make(spec, env, **params)
+    except TypeError as e:  # a demonstrator class without motion parameters
+        if not params:
+            raise
+        raise InputError(f"--params: {spec} takes no motion parameters ({e})") from None
     except ModuleNotFoundError as e:
         if e.name is None or not spec.split(":")[0].startswith(e.name):
             raise  # a module the demonstrator imports is missing: a bug or a broken install
         raise InputError(f"--demonstrator {spec}: no module {e.name!r}") from None
-    except ValueError as e:  # a malformed spec, or a class that is not a policy
+    except ValueError as e:  # a malformed spec, a class that is not a policy, or bad --params
+        if params and "motion parameter" in str(e):
+            raise InputError(f"--params: {e}") from None
         if args.demonstrator is None:
             raise
         raise InputError(f"--demonstrator {spec}: {e}") from None
@@ -155,6 +162,8 @@ def _record(args: argparse.Namespace) -> int:
         demo.attrs["demonstrator"] = spec
         if args.joint_transit is not None:
             demo.attrs["joint_transit"] = args.joint_transit
+        if params:
+            demo.attrs["params"] = dict(policy.params)
         if demo.attrs["success"] or args.keep_failures:
             demos.append(demo)
     print(f"{ok}/{len(seeds)} demonstrations succeeded")
@@ -246,6 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--demonstrator", help="policy spec package.module:Class (default: the task's)")
     r.add_argument("--keep-failures", action="store_true", help="also write demonstrations that failed")
+    r.add_argument("--params", type=json_object, default=None, metavar="JSON",
+                   help="the demonstrator's motion parameters (its PARAMS), e.g. '{\"cover_beyond\": 0.08}' "
+                        "(stored with each demonstration; default: the module's)")
     r.add_argument("--joint-transit", type=positive_float, default=None, metavar="RAD",
                    help="move an open gripper's arm to a keyframe on another IK branch in joint space "
                         "(policies.scripted.motion.plan_segment's joint_transit; default: off)")

@@ -169,10 +169,11 @@ def place_end(rope: np.ndarray, *, side: float = 0.0, drag_run: float = DRAG_RUN
     ]
 
 
-def cover(rope: np.ndarray, *, loop: Loop | None = None, lift: float = COVER_LIFT) -> list[Keyframe]:
+def cover(rope: np.ndarray, *, loop: Loop | None = None, lift: float = COVER_LIFT,
+          beyond: float = COVER_BEYOND) -> list[Keyframe]:
     """Segment ``cover``: the left gripper lifts the loop strand nearest the end ``lift`` high,
-    carries it over the end and lays it down beyond, so the end lies inside the loop, under its
-    strand. ``loop`` defaults to the rope's first loop (:class:`Loop`)."""
+    carries it over the end and lays it down ``beyond`` past it, so the end lies inside the loop,
+    under its strand. ``loop`` defaults to the rope's first loop (:class:`Loop`)."""
     loop = Loop(rope) if loop is None else loop
     end = point_at(rope, S_END)
     if loop.contains(end)[0]:
@@ -183,7 +184,7 @@ def cover(rope: np.ndarray, *, loop: Loop | None = None, lift: float = COVER_LIF
     d = float(np.linalg.norm(out))
     out /= d
     _, _, n_q = frame_at(rope, s_q)
-    laid = q + (d + COVER_BEYOND) * out
+    laid = q + (d + beyond) * out
     return [
         *pick("left", q, n_q, reach=1.5, gap=NARROW),
         Keyframe({"left": grip_pose(q, n_q, lift)}, {}, 1.0),
@@ -204,10 +205,13 @@ class OverhandDemonstrator(ScriptedDemonstrator):
     """
 
     SEGMENTS = ("loop", "place_end", "cover")
+    PARAMS = {"s_pin": (0, "s_pin"), "s_carry": (0, "s_carry"), "s_swing": (0, "s_swing"), "s_over": (0, "s_over"),
+              "end_out": (1, "end_out"), "drag_run": (1, "drag_run"), "drag_tilt": (1, "drag_tilt"),
+              "cover_lift": (2, "lift"), "cover_beyond": (2, "beyond")}
 
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
-        return [make_loop, place_end, cover][k](rope)
+        return [make_loop, place_end, cover][k](rope, **self.segment_kwargs(k))
 
 
 class Loop:

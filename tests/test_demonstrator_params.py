@@ -1,0 +1,54 @@
+"""Scripted demonstrators' motion parameters (PARAMS, ``lfd-demos record --params``)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lfd_env  # noqa: F401
+from policies.scripted import overhand
+from policies.scripted.cli import main as demos
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("OverhandKnot-v0", obs_mode="state", disable_env_checker=True).unwrapped
+    yield e
+    e.close()
+
+
+def _cover_start_rope(env):
+    """The rope at the start of the shipped demonstration's cover (a loop with its end outside)."""
+    from lfd_env.demos import load_demos
+    from lfd_env.paths import asset_path
+
+    seg = load_demos(asset_path("demos", "overhand.h5")).demos[0].segments[2]
+    env.reset(seed=0, options={"state": seg.state})
+    return env.physics.rope_vertices()
+
+
+def test_defaults_are_the_modules_and_a_parameter_moves_its_segment_only(env):
+    rope = _cover_start_rope(env)
+    default = overhand.OverhandDemonstrator(env)
+    assert default.params == {} and default.segment_kwargs(2) == {}
+    laid = lambda kfs: kfs[4].poses["left"][:3, 3]  # noqa: E731  (pick: 3 keyframes, lift, then carried over the place it is laid)
+    base = default.keyframes(2, rope)
+    assert np.array_equal(laid(base), laid(overhand.cover(rope)))
+    farther = overhand.OverhandDemonstrator(env, cover_beyond=overhand.COVER_BEYOND + 0.03)
+    assert farther.segment_kwargs(2) == {"beyond": pytest.approx(overhand.COVER_BEYOND + 0.03)}
+    assert farther.segment_kwargs(0) == farther.segment_kwargs(1) == {}
+    moved = laid(farther.keyframes(2, rope)) - laid(base)
+    assert np.linalg.norm(moved) == pytest.approx(0.03, abs=1e-9) and abs(moved[2]) < 1e-12
+
+
+def test_unknown_or_bad_parameters_are_refused(env, tmp_path, capsys):
+    with pytest.raises(ValueError, match="no motion parameters \\['cover_far'\\]"):
+        overhand.OverhandDemonstrator(env, cover_far=0.1)
+    with pytest.raises(ValueError, match="finite number"):
+        overhand.OverhandDemonstrator(env, cover_lift=float("nan"))
+    out = tmp_path / "x.h5"
+    assert demos(["record", "--task", "OverhandKnot-v0", "--seeds", "0", "--out", str(out),
+                  "--params", '{"cover_far": 0.1}']) == 2
+    assert "--params" in capsys.readouterr().err and not out.exists()
+    assert demos(["record", "--task", "SquareKnot-v0", "--seeds", "0", "--out", str(out),
+                  "--params", '{"cover_beyond": 0.1}']) == 2
+    assert "--params" in capsys.readouterr().err and not out.exists()
