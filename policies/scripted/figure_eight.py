@@ -98,7 +98,9 @@ class FigureEightDemonstrator(ScriptedDemonstrator):
     """
 
     SEGMENTS = ("loop", "twist", "place_end", "cover")
+    PARAMS = {"s_pin": (0, "s_pin"), "s_carry": (0, "s_carry"), "s_swing": (0, "s_swing"), "s_over": (0, "s_over"),
+              "cover_lift": (3, "lift"), "cover_beyond": (3, "beyond")}
 
     def keyframes(self, k: int, rope: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
-        return [make_loop, twist, place_end_at_lobe, cover][k](rope)
+        return [make_loop, twist, place_end_at_lobe, cover][k](rope, **self.segment_kwargs(k))
