@@ -208,6 +208,33 @@ def _relook(args: argparse.Namespace) -> int:
     return 0
 
 
+def _splice(args: argparse.Namespace) -> int:
+    from lfd_env.demos.splice import splice
+
+    first, second = load_demos(args.first), load_demos(args.second)
+    if first.task_id != second.task_id:
+        raise InputError(f"{args.first} holds {first.task_id}, {args.second} holds {second.task_id}")
+    for path, lib in ((args.first, first), (args.second, second)):
+        _check_demo(path, lib, 0)
+    from lfd_env.demos.format import recorded_rope
+
+    if recorded_rope(first) != recorded_rope(second):
+        raise InputError(f"{args.first} and {args.second} were recorded with other ropes "
+                         f"({recorded_rope(first)} and {recorded_rope(second)})")
+    try:
+        demo = splice(first.demos[0], second.demos[0], args.at)
+    except ValueError as e:
+        raise InputError(f"cannot splice {args.first} and {args.second} at segment {args.at}: {e}") from None
+    attrs = dict(first.attrs)
+    attrs["command"] = " ".join(["lfd-demos", *sys.argv[1:]])
+    attrs["spliced"] = {"first": str(args.first), "second": str(args.second), "at": args.at,
+                        "second_command": second.attrs.get("command")}
+    save_demos(args.out, first.task_id, [demo], attrs)
+    print(f"wrote {args.out}: segments 0-{args.at - 1} of {args.first}, then "
+          f"{', '.join(s.name for s in demo.segments[args.at:])} of {args.second}")
+    return 0
+
+
 def _show(args: argparse.Namespace) -> int:
     from lfd_env.video import write_video
 
@@ -273,6 +300,13 @@ def build_parser() -> argparse.ArgumentParser:
     rl.add_argument("file", type=Path)
     rl.add_argument("--out", type=Path, help="where to write (default: the file itself)")
     rl.set_defaults(func=_relook)
+    sp = sub.add_parser("splice", help="one demonstration from two: the first's segments before --at, the second's "
+                                       "from it on (the first's scene at --at kept bit for bit): isolates a segment")
+    sp.add_argument("first", type=Path)
+    sp.add_argument("second", type=Path)
+    sp.add_argument("--at", type=integer(1), required=True, help="the first segment taken from the second file")
+    sp.add_argument("--out", type=Path, required=True)
+    sp.set_defaults(func=_splice)
     s = sub.add_parser("show", help="summarise a file and render a demonstration")
     s.add_argument("file", type=Path)
     s.add_argument("--demo", type=integer(0), help="the demonstration to render (default 0)")
