@@ -211,16 +211,12 @@ def _relook(args: argparse.Namespace) -> int:
 def _splice(args: argparse.Namespace) -> int:
     from lfd_env.demos.splice import splice
 
-    first, second = load_demos(args.first), load_demos(args.second)
+    first, env = _load(args.first, 0)
+    second = load_demos(args.second)
     if first.task_id != second.task_id:
         raise InputError(f"{args.first} holds {first.task_id}, {args.second} holds {second.task_id}")
-    for path, lib in ((args.first, first), (args.second, second)):
-        _check_demo(path, lib, 0)
-    from lfd_env.demos.format import recorded_rope
-
-    if recorded_rope(first) != recorded_rope(second):
-        raise InputError(f"{args.first} and {args.second} were recorded with other ropes "
-                         f"({recorded_rope(first)} and {recorded_rope(second)})")
+    _check_demo(args.second, second, 0)
+    check_library(second, env)  # the same task's data, recorded with the first's rope
     try:
         demo = splice(first.demos[0], second.demos[0], args.at)
     except ValueError as e:
