@@ -39,11 +39,12 @@ def machine() -> dict[str, Any]:
 
 
 def _program() -> str:
-    """How the running program was invoked (``python -m pkg.mod`` for ``__main__.py``)."""
+    """How the running program was invoked: a console script's name, or ``python -m pkg.mod`` for a
+    module of a package run with ``-m`` (``pkg/__main__.py`` is ``python -m pkg``)."""
     p = Path(sys.argv[0]).resolve()
-    if p.name != "__main__.py":
+    if p.suffix != ".py" or not (p.parent / "__init__.py").exists():
         return p.name
-    parts, d = [], p.parent
+    parts, d = ([] if p.name == "__main__.py" else [p.stem]), p.parent
     while (d / "__init__.py").exists():
         parts.insert(0, d.name)
         d = d.parent

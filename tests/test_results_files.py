@@ -176,3 +176,15 @@ def test_divergence_refuses_an_existing_out_file(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(divergence, "divergence", lambda *a, **k: pytest.fail("ran into a used --out"))
     assert main(["divergence", "--out", str(out)]) == 2
     assert "already exists" in capsys.readouterr().err and out.read_text() == "{}"
+
+
+def test_result_files_name_the_command_as_it_was_typed(monkeypatch):
+    from pathlib import Path
+
+    from benchmarks import meta
+
+    root = Path(meta.__file__).resolve().parent
+    for argv0, said in ((root / "cli.py", "python -m benchmarks.cli"), (root / "speed" / "__main__.py", "python -m benchmarks.speed"),
+                        ("/somewhere/bin/lfd-bench", "lfd-bench")):
+        monkeypatch.setattr("sys.argv", [str(argv0), "evaluate"])
+        assert meta.header()["command"] == f"{said} evaluate"
