@@ -38,9 +38,8 @@ import numpy as np
 import lfd_env  # noqa: F401  (registers the tasks)
 from lfd_env import perturb
 from lfd_env.demos import load_demos
-from lfd_env.paths import asset_path
-from lfd_env.rope import ROLLING_RESISTANCE
-from lfd_env.scene import scene_xml
+from lfd_env.props.rope import ROLLING_RESISTANCE
+from lfd_env.scene import room_xml, scene_mjspec
 
 #: The facts' thresholds (docs/rope.md).
 CREEP_SECONDS = 3.0  # s a released rope is watched
@@ -61,7 +60,7 @@ SETTLE_AFTER_DRAG = 1.0  # s simulated after the handle lets go
 @dataclass(frozen=True)
 class Variant:
     """A set of MuJoCo ``<option>`` values (``MjModel.opt`` field name -> value), and of the env's
-    ``rope`` option (:class:`lfd_env.rope.RopeParams` fields replaced)."""
+    ``rope`` option (:class:`lfd_env.props.RopeParams` fields replaced)."""
 
     name: str
     options: dict[str, Any] = field(default_factory=dict)
@@ -131,10 +130,10 @@ def apply_variant(env: Any, variant: str | Variant) -> Variant:
 
 
 def variant_model(env: Any, variant: str | Variant) -> mujoco.MjModel:
-    """The env's scene compiled from MJCF with the variant's options written into ``<option>``
+    """The env's scene compiled with the variant's options written into the room's MJCF ``<option>``
     (to check that :func:`apply_variant` is the same simulation)."""
     v = _variant(variant)
-    xml = scene_xml(env.spec_scene)
+    xml = room_xml(env.spec_scene)
     head = '<option timestep='
     if xml.count(head) != 1:
         raise RuntimeError("the scene's MJCF has not exactly one <option ...> element")
@@ -144,8 +143,7 @@ def variant_model(env: Any, variant: str | Variant) -> mujoco.MjModel:
     for k in v.options:  # drop the scene's own value of each option the variant sets
         opt = re.sub(rf'\s{k}="[^"]*"', "", opt)
     xml = xml[:i] + opt + " " + v.xml_attrs() + xml[j:]
-    model = mujoco.MjModel.from_xml_string(xml, {"pr2.xml": asset_path("pr2", "pr2.xml").read_bytes()})
-    return model
+    return scene_mjspec(env.spec_scene, room=xml).compile()
 
 
 def segment_states(task: str) -> list[tuple[str, np.ndarray]]:

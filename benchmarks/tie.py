@@ -78,7 +78,7 @@ def run_episode(task: str, demos: Path, *, seed: int, perturb: float, mode: str 
     ``obs_sampling``: the env's (see :class:`lfd_env.env.LfdEnv`); ``agent``: more
     :class:`policies.lfd.AgentSettings`; ``demos_dir``: take the demonstration file of the same
     name as ``demos`` from this folder instead; ``rope``: the env's ``rope`` option (fields of
-    :class:`lfd_env.rope.RopeParams` replaced, e.g. ``{"rolling_friction": 0}`` for the rope
+    :class:`lfd_env.props.RopeParams` replaced, e.g. ``{"rolling_friction": 0}`` for the rope
     before session 19).
     Video frames (:class:`lfd_env.video.VideoFrames`, the ``camera_views`` side by side): one
     every ``frame_every`` control steps, or, given ``video_fps``, every

@@ -17,8 +17,9 @@ from gymnasium import spaces
 from lfd_env import control, integrity, perturb, robot
 from lfd_env.camera import (KINECT_RANGE, SAMPLING_MODES, CameraParams, HeadCamera, ObjectSelector, make_renderer,
                             resample)
-from lfd_env.grasp import HOLD_FORCE, Grasper, grasp_equalities_xml
+from lfd_env.grasp import HOLD_FORCE
 from lfd_env.physics import Physics
+from lfd_env.props.base import merge_selectors
 from lfd_env.scene import SceneSpec, build_model
 
 _BAD_WARNINGS = {
@@ -73,7 +74,7 @@ def task_metrics(info: dict[str, Any]) -> dict[str, Any]:
 
 
 def rope_params(env: Any, overrides: dict[str, Any]) -> Any:
-    """The task's (``env``: an env or its class) :class:`lfd_env.rope.RopeParams` with the fields in ``overrides`` replaced.
+    """The task's (``env``: an env or its class) :class:`lfd_env.props.RopeParams` with the fields in ``overrides`` replaced.
 
     Raises:
         ValueError: the task has no rope, ``overrides`` is not a mapping, names an unknown field,
@@ -169,13 +170,10 @@ class LfdEnv(gym.Env):
         render_size = (w, h)
         self.obs_mode, self.control_mode, self.render_mode = obs_mode, control_mode, render_mode
         self.spec_scene = self._scene_spec()
-        if self.spec_scene.rope is not None:
-            bodies, eqs = perturb.perturb_xml("rope_0")
-            self.spec_scene.props_xml += "\n    " + bodies
-            self.spec_scene.equality_xml += "\n    " + grasp_equalities_xml("rope_0", self.GRASP_STRANDS) + "\n    " + eqs
         self.model = build_model(self.spec_scene)
-        self.physics = Physics(self.model)
-        self.grasper = Grasper(self.physics, self.GRASP_STRANDS) if self.physics.has_rope else None
+        self.physics = Physics(self.model, self.spec_scene.rope_prop)
+        rope = self.spec_scene.rope_prop
+        self.grasper = rope.grasper(self.physics) if rope is not None else None
         self.controller = control.Controller(self.physics, control_mode)
         self.n_substeps = int(round(1.0 / (float(control_hz) * self.model.opt.timestep)))
         if self.n_substeps < 1:
@@ -183,8 +181,7 @@ class LfdEnv(gym.Env):
         self.control_dt = self.n_substeps * self.model.opt.timestep
         self.camera = HeadCamera(self.model, camera or CameraParams())
         self._slab = self._table_slab()
-        self._rope_monitor = (integrity.RopeMonitor(self.physics.rope_bodies, self.spec_scene.rope.spacing, self._slab)
-                              if self.physics.has_rope else None)
+        self._rope_monitor = rope.monitor(self.physics, self._slab) if rope is not None else None
         self.selector = self._object_selector()
         self.render_size = render_size
         self._render_cam: mujoco.Renderer | None = None
@@ -219,15 +216,15 @@ class LfdEnv(gym.Env):
         raise NotImplementedError
 
     def _object_selector(self) -> ObjectSelector:
-        flex = (self.physics.rope_flex,) if self.physics.has_rope else ()
-        return ObjectSelector(flexes=flex)
+        """What the observation's cloud shows: every prop's observed elements."""
+        return merge_selectors([p.observed(self.model) for p in self.spec_scene.props])
 
     def _state_obs_space(self) -> dict[str, spaces.Space]:
-        n = len(self.physics.rope_bodies)
-        return {"rope": spaces.Box(-KINECT_RANGE[1], KINECT_RANGE[1], (n, 3), dtype=np.float32)} if n else {}
+        return {k: spaces.Box(-KINECT_RANGE[1], KINECT_RANGE[1], shape, dtype=np.float32)
+                for p in self.spec_scene.props for k, shape in p.state_shapes(self.model).items()}
 
     def _state_obs(self) -> dict[str, np.ndarray]:
-        return {"rope": self.physics.rope_vertices().astype(np.float32)} if self.physics.has_rope else {}
+        return {k: v for p in self.spec_scene.props for k, v in p.state_obs(self.physics).items()}
 
     # ---- Gymnasium API ---------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

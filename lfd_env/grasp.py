@@ -41,17 +41,22 @@ def eq_names(arm: str, max_strands: int) -> tuple[str, ...]:
     return tuple(p if k == 0 else f"{p}_{k + 1}" for k in range(max_strands))
 
 
-def grasp_equalities_xml(first_rope_body: str, max_strands: int = 1) -> str:
-    """The inactive ``connect`` constraints (per arm, one per strand) the grasper re-targets at run time."""
+def add_grasp_equalities(spec: mujoco.MjSpec, first_rope_body: str, max_strands: int = 1) -> None:
+    """Add the inactive ``connect`` constraints (per arm, one per strand) the grasper re-targets at
+    run time to the scene's ``spec``; ``first_rope_body``: the scene's name of a rope vertex body.
+
+    They compile as the MJCF ``<connect name=... body1=rope body2=palm anchor="0 0 0"
+    active="false" solref="0.004 1" solimp="0.95 0.99 0.001"/>`` does, number for number."""
     if max_strands < 1:
         raise ValueError(f"max_strands must be at least 1, got {max_strands}")
-    out = []
     for arm in _EQ_PREFIX:
         palm = f"{robot._PREFIX[arm]}_gripper_palm_link"
         for name in eq_names(arm, max_strands):
-            out.append(f'<connect name="{name}" body1="{first_rope_body}" body2="{palm}" anchor="0 0 0" '
-                       f'active="false" solref="0.004 1" solimp="0.95 0.99 0.001"/>')
-    return "\n    ".join(out)
+            e = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                                  name1=first_rope_body, name2=palm, active=False)
+            e.solref = [0.004, 1.0]
+            e.solimp = [0.95, 0.99, 0.001, 0.5, 2.0]  # the last two: MuJoCo's defaults
+            e.data[0:3] = 0.0  # the anchor; the rest keeps the spec's defaults, as MJCF does
 
 
 def strand_vertices(candidates: np.ndarray, max_strands: int) -> list[int]:

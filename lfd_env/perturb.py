@@ -23,11 +23,17 @@ DRAG_SPEED = 0.15  # m/s
 MIN_DRAG_TIME = 0.3  # s
 
 
-def perturb_xml(first_rope_body: str) -> tuple[str, str]:
-    """World-body mocap handles and their inactive constraints: (worldbody xml, equality xml)."""
-    bodies = "\n    ".join(f'<body name="perturb_{k}" mocap="true" pos="0 0 -1"/>' for k in range(MAX_POINTS))
+def handle_name(k: int) -> str:
+    """The rope prop's own name of handle ``k``: its mocap body and its constraint."""
+    return f"perturb_{k}"
+
+
+def handles_xml(first_rope_body: str) -> tuple[str, str]:
+    """World-body mocap handles and their inactive constraints, in the rope prop's own names:
+    (worldbody xml, equality xml)."""
+    bodies = "\n    ".join(f'<body name="{handle_name(k)}" mocap="true" pos="0 0 -1"/>' for k in range(MAX_POINTS))
     eqs = "\n    ".join(
-        f'<connect name="perturb_{k}" body1="perturb_{k}" body2="{first_rope_body}" anchor="0 0 0" '
+        f'<connect name="{handle_name(k)}" body1="{handle_name(k)}" body2="{first_rope_body}" anchor="0 0 0" '
         f'active="false" solref="0.01 1"/>' for k in range(MAX_POINTS))
     return bodies, eqs
 
@@ -97,10 +103,9 @@ def hold_vertices(physics: Physics, indices: np.ndarray) -> list[int]:
     m, d = physics.model, physics.data
     mocap = []
     for k, v in enumerate(indices):
-        e = m.equality(f"perturb_{k}").id
+        e, mid = physics.rope_handles[k]
         m.eq_obj2id[e] = physics.rope_bodies[v]
         m.eq_data[e, :6] = 0.0
-        mid = int(m.body(f"perturb_{k}").mocapid[0])
         d.mocap_pos[mid] = d.xpos[physics.rope_bodies[v]]
         d.eq_active[e] = 1
         mocap.append(mid)
@@ -110,7 +115,7 @@ def hold_vertices(physics: Physics, indices: np.ndarray) -> list[int]:
 def release_vertices(physics: Physics) -> None:
     """Release every vertex held by :func:`hold_vertices`."""
     m, d = physics.model, physics.data
-    for k in range(MAX_POINTS):
-        d.eq_active[m.equality(f"perturb_{k}").id] = 0
-        d.mocap_pos[int(m.body(f"perturb_{k}").mocapid[0])] = (0.0, 0.0, -1.0)
+    for e, mid in physics.rope_handles:
+        d.eq_active[e] = 0
+        d.mocap_pos[mid] = (0.0, 0.0, -1.0)
     mujoco.mj_forward(m, d)

@@ -6,23 +6,38 @@ Task and environment code reads like prose through these (``physics.rope_vertice
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 
 from lfd_env import robot
 
+if TYPE_CHECKING:
+    from lfd_env.props.rope import RopeProp
+
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION  # includes the rods' plastic state
 
 
 class Physics:
-    """A MuJoCo model and data with named accessors for lfd-env scenes."""
+    """A MuJoCo model and data with named accessors for lfd-env scenes.
 
-    def __init__(self, model: mujoco.MjModel, rope_name: str = "rope") -> None:
+    Args:
+        model: the compiled scene.
+        rope: the scene's rope prop, if it has one (its elements are found by its names).
+    """
+
+    def __init__(self, model: mujoco.MjModel, rope: RopeProp | None = None) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         m = model
-        self.rope_flex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_FLEX, rope_name)
+        self.rope_flex = -1 if rope is None else mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_FLEX, rope.flex_name)
+        if rope is not None and self.rope_flex < 0:
+            raise ValueError(f"the model has no flex {rope.flex_name!r} (was the rope prop attached?)")
+        #: The rope's perturbation handles: (constraint id, mocap id) each.
+        self.rope_handles: list[tuple[int, int]] = []
         if self.rope_flex >= 0:
+            self.rope_handles = [(m.equality(n).id, int(m.body(n).mocapid[0])) for n in rope.handle_names]
             adr, num = m.flex_vertadr[self.rope_flex], m.flex_vertnum[self.rope_flex]
             self.rope_bodies = m.flex_vertbodyid[adr:adr + num].copy()
             # Each vertex body has three slide joints (x, y, z) at its compile position.

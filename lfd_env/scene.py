@@ -1,18 +1,21 @@
-"""The scene: floor, table, lights, the PR2 in front of the table, and task props, composed as MJCF.
+"""The scene: floor, table, lights, the PR2 in front of the table, and the task's props.
 
-Each task passes its own props (MJCF snippets for the world body) and, optionally, a rope. The
-robot comes from ``assets/pr2/pr2.xml`` through ``<include>``, so its names stay the URDF's.
+The room (floor, table, lights, cameras) and the robot are one MJCF model; the robot comes from
+``assets/pr2/pr2.xml`` through ``<include>``, so its names stay the URDF's. Each task lists its
+props (:mod:`lfd_env.props`: the rope, a pole, ...), and :func:`build_model` attaches them to the
+room's ``mujoco.MjSpec`` one after another, each under its own name prefix.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from lfd_env.paths import asset_path
-from lfd_env.rope import RopeParams, rope_xml
+from lfd_env.props import Prop, RopeParams, RopeProp
 
 TIMESTEP = 0.002  # s: the rod and contact settings were measured at 2 ms (docs/simulation.md)
 
@@ -49,13 +52,30 @@ class RobotPose:
 
 @dataclass
 class SceneSpec:
-    """What a task puts in the scene."""
+    """What a task puts in the scene: the table, the robot's fixed pose, and its props in order."""
 
     table: TableParams = field(default_factory=TableParams)
     robot: RobotPose = field(default_factory=RobotPose)
-    rope: RopeParams | None = None
-    props_xml: str = ""  # extra <worldbody> children (props such as a pole)
-    equality_xml: str = ""  # extra <equality> children (grasp and perturbation constraints)
+    props: Sequence[Prop] = ()
+
+    def __post_init__(self) -> None:
+        self.props = tuple(self.props)
+        names = [p.name for p in self.props]
+        if len(set(names)) != len(names):
+            raise ValueError(f"props must have distinct names, got {names}")
+        if sum(isinstance(p, RopeProp) for p in self.props) > 1:
+            raise ValueError("a scene has at most one rope")
+
+    @property
+    def rope_prop(self) -> RopeProp | None:
+        """The scene's rope prop, if any."""
+        return next((p for p in self.props if isinstance(p, RopeProp)), None)
+
+    @property
+    def rope(self) -> RopeParams | None:
+        """The rope's parameters, if the scene has a rope."""
+        p = self.rope_prop
+        return None if p is None else p.params
 
 
 #: The "overview" camera: over the robot's right shoulder, looking at the table (world frame, m).
@@ -77,11 +97,10 @@ def _look_at(eye, target) -> str:
     return _vec([*x, *y])
 
 
-def scene_xml(spec: SceneSpec) -> str:
-    """The full MJCF text of the scene."""
+def room_xml(spec: SceneSpec) -> str:
+    """The MJCF text of the room and the robot (no props)."""
     t = spec.table
     c = t.centre
-    rope = rope_xml(spec.rope) if spec.rope else ""
     return f"""
 <mujoco model="lfd_env_scene">
   <compiler angle="radian" autolimits="true"/>
@@ -110,17 +129,22 @@ def scene_xml(spec: SceneSpec) -> str:
     </body>
     <camera name="overview" pos="{_vec(OVERVIEW_EYE)}" xyaxes="{_look_at(OVERVIEW_EYE, OVERVIEW_TARGET)}" fovy="45"/>
     <camera name="top" pos="{c[0]} 0 2.0" xyaxes="0 -1 0 1 0 0" fovy="50"/>
-    {spec.props_xml}
-    {rope}
   </worldbody>
-  <equality>
-    {spec.equality_xml}
-  </equality>
 </mujoco>"""
+
+
+def scene_mjspec(spec: SceneSpec, room: str | None = None) -> mujoco.MjSpec:
+    """The scene's ``mujoco.MjSpec``: the room and robot, then each prop attached in order.
+
+    ``room``: the room's MJCF text in place of :func:`room_xml` (e.g. with other ``<option>``s).
+    """
+    assets = {"pr2.xml": asset_path("pr2", "pr2.xml").read_bytes()}
+    out = mujoco.MjSpec.from_string(room_xml(spec) if room is None else room, assets)
+    for prop in spec.props:
+        prop.attach(out, spec.table)
+    return out
 
 
 def build_model(spec: SceneSpec) -> mujoco.MjModel:
     """Compile the scene."""
-    xml = scene_xml(spec)
-    assets = {"pr2.xml": asset_path("pr2", "pr2.xml").read_bytes()}
-    return mujoco.MjModel.from_xml_string(xml, assets)
+    return scene_mjspec(spec).compile()

@@ -28,7 +28,7 @@ def test_pole_stands_on_the_table_and_collides_with_rope_and_robot():
     env = make()
     env.reset(seed=0)
     m, d = env.model, env.data
-    g = m.geom("pole")
+    g = m.geom("pole/pole")
     assert m.geom_type[g.id] == mujoco.mjtGeom.mjGEOM_CYLINDER
     lo = d.geom_xpos[g.id][2] - m.geom_size[g.id][1]
     assert lo == pytest.approx(env.spec_scene.table.height, abs=1e-6)
@@ -47,7 +47,7 @@ def test_pole_is_in_the_head_camera_view():
     env = make()
     env.reset(seed=0)
     _, seg = env.camera.render_depth_and_segmentation(env.data)
-    pole = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (seg[..., 0] == env.model.geom("pole").id)
+    pole = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (seg[..., 0] == env.model.geom("pole/pole").id)
     assert pole.sum() > 30
     ys, xs = np.nonzero(pole)
     assert 0.2 * seg.shape[1] < xs.mean() < 0.8 * seg.shape[1]
@@ -165,7 +165,7 @@ def test_trajectory_optimiser_keeps_the_arms_off_the_pole():
     env = make()
     env.reset(seed=0)
     m = env.model
-    pole = m.geom("pole").id
+    pole = m.geom("pole/pole").id
     for arm in ("left", "right"):
         ch = CollisionChecker(Kinematics(m, (arm,)))
         assert (ch.pairs[:, 1] == pole).sum() > 10, arm  # every collidable geom of the arm against the pole
@@ -199,9 +199,9 @@ def test_the_agent_keeps_its_fingers_off_the_pole_only():
         return {m.body(int(m.geom_bodyid[b])).name for a, b in (*ch.pairs, *ch.pairs[:, ::-1])
                 if m.geom_bodyid[a] == finger}
 
-    assert {"table", "pole", "l_gripper_palm_link"} <= partners(everything)
-    assert partners(props_only) == {"pole"} and partners(excluded) == set()
+    assert {"table", "pole/pole", "l_gripper_palm_link"} <= partners(everything)
+    assert partners(props_only) == {"pole/pole"} and partners(excluded) == set()
     n = len(excluded.pairs)  # the prop pairs come after the others
     assert np.array_equal(props_only.pairs[:n], excluded.pairs)
-    assert {m.geom(int(g)).name for g in props_only.pairs[n:, 1]} == {"pole"}
+    assert {m.geom(int(g)).name for g in props_only.pairs[n:, 1]} == {"pole/pole"}
     env.close()

@@ -10,7 +10,7 @@ import lfd_env  # noqa: F401  (registers the tasks)
 from benchmarks import rope_facts as rf
 from lfd_env.demos import load_demos, save_demos
 from lfd_env.demos.format import DemoFileError, check_library, recorded_rope
-from lfd_env.rope import ROLLING_RESISTANCE, RopeParams, rope_xml
+from lfd_env.props.rope import ROLLING_RESISTANCE, RopeParams, rope_xml
 
 
 def _env(**rope):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lfd_env.robot import arm_joint_names
-from lfd_env.rope import RopeParams
+from lfd_env.props import MjcfProp, RopeParams, RopeProp
 from lfd_env.scene import SceneSpec, build_model
 from policies.trajopt import SQPSettings, plan, solve_ik
 from policies.trajopt.collision import CollisionChecker
@@ -27,7 +27,7 @@ CENTRE = {"right": np.array([-0.5, 0.3, -1.2, -1.5, 0.5, -1.0, 0.3]),
 
 @pytest.fixture(scope="module")
 def model():
-    return build_model(SceneSpec(props_xml=POLE))
+    return build_model(SceneSpec(props=(MjcfProp("pole", POLE),)))
 
 
 def down_pose(p) -> np.ndarray:
@@ -160,11 +160,11 @@ def test_both_arms_avoid_each_other(model):
 def test_exclude_held_object(model):
     box = ('<body name="box" pos="0.6 -0.2 0.85">'
            '<geom type="box" size="0.03 0.03 0.03" contype="1" conaffinity="1"/></body>')
-    m = build_model(SceneSpec(props_xml=box))
+    m = build_model(SceneSpec(props=(MjcfProp("box", box),)))
     target = down_pose([0.6, -0.2, 0.85 - 0.051])  # the tool point inside the box
     blocked = solve_ik(m, target, "right", restarts=0)
     assert blocked.report.min_distance >= 0.02 - 5e-4 and blocked.report.pos_err.max() > 0.01
-    held = solve_ik(m, target, "right", exclude_bodies=("box",))
+    held = solve_ik(m, target, "right", exclude_bodies=("box/box",))
     assert held.ok
 
 
@@ -178,7 +178,7 @@ def test_ik_stays_near_its_initialisation(model, rng):
 
 
 def test_rope_flex_is_ignored():
-    m = build_model(SceneSpec(rope=RopeParams()))
+    m = build_model(SceneSpec(props=(RopeProp(RopeParams()),)))
     res = solve_ik(m, down_pose([0.6, -0.2, 0.8]), "right")
     assert res.ok
 

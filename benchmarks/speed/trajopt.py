@@ -21,6 +21,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from benchmarks.speed import Section
+from lfd_env.props import MjcfProp
 from lfd_env.scene import SceneSpec, build_model
 from policies.trajopt import plan, solve_ik
 from policies.trajopt.collision import CollisionChecker
@@ -160,7 +161,7 @@ def run(quick: bool) -> Section:
         The report :class:`Section`.
     """
     reps = 1 if quick else 5
-    model = build_model(SceneSpec(props_xml=POLE))
+    model = build_model(SceneSpec(props=(MjcfProp("pole", POLE),)))
     rng = np.random.default_rng(0)
     cases = [("track", ("right",), *_smooth_case(model, ("right",), rng)),
              ("table", ("right",), *_table_case(model)),

@@ -9,7 +9,6 @@ tests of the success check and for experiments.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -17,33 +16,11 @@ import numpy as np
 
 from lfd_env.catalogue import TaskSpec, task
 from lfd_env.layouts import arc_length_resample, wave_layout
+from lfd_env.props import PoleParams, PoleProp, RopeProp
 from lfd_env.scene import SceneSpec
 from lfd_env.tasks.knots import UP, KnotEnv
 from lfd_env.topology import Pole, is_clove_hitch, knot_type
 
-
-@dataclass(frozen=True)
-class PoleParams:
-    """The pole, in the robot base frame (m).
-
-    Short enough that a top-down gripper (about 18 cm from fingertips to wrist) reaches round
-    behind it with the forearm passing over its top; 4 cm thick, so that a wrap of the 1.2 cm
-    rope bends it no tighter than 2.6 cm radius.
-    """
-
-    x: float = 0.64  # axis, base frame
-    y: float = 0.0
-    radius: float = 0.02
-    height: float = 0.10  # above the table top
-    friction: float = 0.8
-
-
-#: Geom of the pole. It collides with the rope (the flex has contype 1) and with the robot
-#: (contype 2), like the table top; the trajectory optimiser sees it as a world obstacle.
-_POLE_XML = """<body name="pole" pos="{x:.4f} {y:.4f} {z:.4f}">
-      <geom name="pole" type="cylinder" size="{r:.4f} {hh:.4f}" rgba="0.25 0.45 0.75 1"
-            friction="{f} 0.005 0.0001" contype="1" conaffinity="3"/>
-    </body>"""
 
 #: The robot's base in the world (the casters raise it 5.1 cm; checked when the env is built).
 BASE_WORLD_Z = 0.051
@@ -52,12 +29,6 @@ BASE_WORLD_Z = 0.051
 #: lies just in front of the pole (its nearest point at least 1 cm from the pole's surface over
 #: all layouts), so a wrap starts at the pole's front.
 GAP_LO, GAP_HI = 0.045, 0.055
-
-
-def pole_xml(pole: PoleParams, table_height: float) -> str:
-    """World-body MJCF of the pole standing on the table top (``table_height`` above the floor)."""
-    return _POLE_XML.format(x=pole.x, y=pole.y, z=table_height + pole.height / 2, r=pole.radius,
-                            hh=pole.height / 2, f=pole.friction)
 
 
 def ideal_clove_hitch(pole: Pole, length: float, n: int, rope_radius: float, handedness: int = 1,
@@ -160,9 +131,8 @@ class CloveHitchEnv(KnotEnv):
             raise RuntimeError(f"the robot base is not where the pole's placement assumes: {d.xpos[b]}")
 
     def _scene_spec(self) -> SceneSpec:
-        spec = SceneSpec(rope=self.ROPE)
-        spec.props_xml = pole_xml(self.POLE, spec.table.height)  # the base frame is the world's, raised
-        return spec
+        # The pole first, then the rope (the order of their bodies in the model).
+        return SceneSpec(props=(PoleProp(self.POLE), RopeProp(self.ROPE, self.GRASP_STRANDS)))
 
     @property
     def pole(self) -> Pole:

@@ -9,7 +9,7 @@ import numpy as np
 from lfd_env.env import LfdEnv
 from lfd_env.layouts import wave_layout
 from lfd_env.catalogue import TaskSpec, task
-from lfd_env.rope import RopeParams
+from lfd_env.props import RopeParams, RopeProp
 from lfd_env.scene import SceneSpec
 from lfd_env.topology import knot_type
 
@@ -22,7 +22,7 @@ class KnotEnv(LfdEnv):
     """A rope lying on the table in front of the PR2, to be tied into ``TARGET_KNOT``.
 
     ## Description
-    The rope (1.2 m, 1.2 cm thick, see :mod:`lfd_env.rope`) lies across the table in front of
+    The rope (1.2 m, 1.2 cm thick, see :mod:`lfd_env.props.rope`) lies across the table in front of
     the robot in a gentle S (one period of a sine wave, the right half farther away), within
     reach of both arms and in view of the head camera. The robot sees it as a point cloud from its head camera and handles it with
     both grippers (:mod:`lfd_env.grasp`).
@@ -74,7 +74,7 @@ class KnotEnv(LfdEnv):
     ROPE = RopeParams()
 
     def _scene_spec(self) -> SceneSpec:
-        return SceneSpec(rope=self.ROPE)
+        return SceneSpec(props=(RopeProp(self.ROPE, self.GRASP_STRANDS),))
 
     def _layout(self, rng: np.random.Generator) -> None:
         spec = self.spec_scene

@@ -36,7 +36,7 @@ class TrueCorrespondenceAgent(TrajectoryTransferAgent):
 
     def __init__(self, env: Any, library: Any, **settings: Any) -> None:
         super().__init__(env, library, **settings)
-        self._scratch = Physics(self.env.model)
+        self._scratch = Physics(self.env.model, self.env.spec_scene.rope_prop)
 
     def _demo_vertices(self, seg: Segment) -> np.ndarray:
         """The rope's vertices (base frame) in the state stored at the segment's start."""

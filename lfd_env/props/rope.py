@@ -1,4 +1,9 @@
-"""The rope: a 1D flexcomp discrete elastic rod, its parameters and its MJCF.
+"""The rope prop: a 1D flexcomp discrete elastic rod, its parameters, its MJCF and its handles.
+
+:class:`RopeProp` is what a task puts in its scene: the rod, the mocap handles that drag it for
+the paper's perturbation (:mod:`lfd_env.perturb`) and the grippers' grasp constraints
+(:mod:`lfd_env.grasp`). Its elements are named ``rope/...`` in the scene (``rope/rope_0`` is the
+first vertex's body, ``rope/rope`` the flex).
 
 Physical parameters (measurements on MuJoCo 4.0.1: docs/simulation.md, docs/rope.md):
 
@@ -32,8 +37,18 @@ Physical parameters (measurements on MuJoCo 4.0.1: docs/simulation.md, docs/rope
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
+
+from lfd_env import grasp, integrity, perturb
+from lfd_env.camera import ObjectSelector
+from lfd_env.props.base import Prop
+
+if TYPE_CHECKING:
+    from lfd_env.physics import Physics
+    from lfd_env.scene import TableParams
 
 
 #: Rolling friction (m) that stops the rope rolling across the table: friction 1.0 x radius 6 mm.
@@ -83,3 +98,69 @@ def rope_xml(params: RopeParams, name: str = "rope") -> str:
       <contact solref="0.002 1" solimp="0.95 0.99 0.0001" friction="{params.friction} 0.005 {roll}"
                condim="{condim}" selfcollide="auto" contype="1" conaffinity="3"/>
     </flexcomp>"""
+
+
+
+class RopeProp(Prop):
+    """The rope with its perturbation handles and the grippers' grasp constraints.
+
+    Args:
+        params: the rope's physical parameters.
+        grasp_strands: strands one gripper can hold at once (one grasp constraint per arm and strand).
+        name: the prop's name (its elements' prefix).
+    """
+
+    #: The flexcomp's own name (the flex is ``<name>/rope``, vertex k's body ``<name>/rope_<k>``).
+    FLEX = "rope"
+
+    def __init__(self, params: RopeParams, grasp_strands: int = 1, name: str = "rope") -> None:
+        super().__init__(name)
+        self.params = params
+        self.grasp_strands = int(grasp_strands)
+        if self.grasp_strands < 1:
+            raise ValueError(f"grasp_strands must be at least 1, got {grasp_strands}")
+
+    @property
+    def flex_name(self) -> str:
+        """The flex's name in the scene."""
+        return self.scoped(self.FLEX)
+
+    def vertex_body(self, k: int) -> str:
+        """The scene's name of vertex ``k``'s body."""
+        return self.scoped(f"{self.FLEX}_{k}")
+
+    @property
+    def handle_names(self) -> list[str]:
+        """The scene's names of the perturbation handles (each a mocap body and its constraint)."""
+        return [self.scoped(perturb.handle_name(k)) for k in range(perturb.MAX_POINTS)]
+
+    def worldbody(self, table: TableParams) -> str:
+        return perturb.handles_xml(f"{self.FLEX}_0")[0] + rope_xml(self.params, self.FLEX)
+
+    def equality(self) -> str:
+        return perturb.handles_xml(f"{self.FLEX}_0")[1]
+
+    def attach(self, spec: mujoco.MjSpec, table: TableParams) -> None:
+        """The grippers' grasp constraints (in the scene, since they join the robot and the rope),
+        then the rope and its handles."""
+        grasp.add_grasp_equalities(spec, self.vertex_body(0), self.grasp_strands)
+        super().attach(spec, table)
+
+    def observed(self, model: mujoco.MjModel) -> ObjectSelector:
+        """The rope's flex: the cloud is the rope's visible surface."""
+        return ObjectSelector(flexes=(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, self.flex_name),))
+
+    def state_shapes(self, model: mujoco.MjModel) -> dict[str, tuple[int, ...]]:
+        return {"rope": (self.params.vertices, 3)}
+
+    def state_obs(self, physics: Physics) -> dict[str, np.ndarray]:
+        """``rope``: the vertices (n, 3) in the base frame."""
+        return {"rope": physics.rope_vertices().astype(np.float32)}
+
+    def grasper(self, physics: Physics) -> grasp.Grasper:
+        """The grippers' grasping of this rope (its constraints were added by :meth:`attach`)."""
+        return grasp.Grasper(physics, self.grasp_strands)
+
+    def monitor(self, physics: Physics, slab: integrity.TableSlab | None) -> integrity.RopeMonitor:
+        """The rope's integrity check (stretch, through the table) for every physics step."""
+        return integrity.RopeMonitor(physics.rope_bodies, self.params.spacing, slab)

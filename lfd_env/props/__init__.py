@@ -1,0 +1,12 @@
+"""Props: the objects a task puts in the scene, each with its own MJCF (:class:`Prop`).
+
+- :class:`RopeProp`: the rope, with its perturbation handles and grasp constraints;
+- :class:`PoleProp`: a vertical pole fixed to the table (the clove hitch's);
+- :class:`MjcfProp`: any fixed object given as MJCF (tests, experiments).
+"""
+
+from lfd_env.props.base import MjcfProp, Prop
+from lfd_env.props.pole import PoleParams, PoleProp
+from lfd_env.props.rope import ROLLING_RESISTANCE, RopeParams, RopeProp, rope_xml
+
+__all__ = ["MjcfProp", "PoleParams", "PoleProp", "Prop", "ROLLING_RESISTANCE", "RopeParams", "RopeProp", "rope_xml"]
