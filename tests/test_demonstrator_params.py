@@ -52,3 +52,22 @@ def test_unknown_or_bad_parameters_are_refused(env, tmp_path, capsys):
     assert demos(["record", "--task", "SquareKnot-v0", "--seeds", "0", "--out", str(out),
                   "--params", '{"cover_beyond": 0.1}']) == 2
     assert "--params" in capsys.readouterr().err and not out.exists()
+
+
+def test_square_knot_params_fix_one_setting_with_no_rollout():
+    from lfd_env.demos import load_demos
+    from lfd_env.paths import asset_path
+    from policies.scripted import square_knot as sq
+
+    env = gym.make("SquareKnot-v0", obs_mode="state", disable_env_checker=True).unwrapped
+    seg = load_demos(asset_path("demos", "square.h5")).demos[0].segments[3]  # tighten's start
+    env.reset(seed=0, options={"state": seg.state})
+    rope = env.physics.rope_vertices()
+    split = sq.SquareKnotDemonstrator(env, back=0.2)
+    assert split.segment_kwargs(3) == {"back": 0.2} and split.segment_kwargs(4) == {}
+    kfs = split.keyframes(3, rope)
+    assert split.chosen is None and split.rollouts == 0  # no choice by rollout
+    ref = sq.tighten(rope, sq.PULL, 0.2)
+    assert all(np.array_equal(a.poses[arm], b.poses[arm]) for a, b in zip(kfs, ref) for arm in a.poses)
+    assert "left" in kfs[4].poses  # the left drags its pin back: the split pull
+    env.close()

@@ -92,9 +92,9 @@ class ChoosingDemonstrator(ScriptedDemonstrator):
         rollouts: how many candidate rollouts were simulated.
     """
 
-    def __init__(self, env: Any, choose_by_rollout: bool = True) -> None:
+    def __init__(self, env: Any, choose_by_rollout: bool = True, **params: float) -> None:
         self.choose_by_rollout = choose_by_rollout
-        super().__init__(env)
+        super().__init__(env, **params)
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)

@@ -289,13 +289,19 @@ class SquareKnotDemonstrator(ChoosingDemonstrator):
             4-7 of each setting in :data:`CANDIDATES` in a copy of the scene and execute the first
             that ties a square knot (the first setting if none does). False: the first setting,
             open loop.
+        **params: fields of one :class:`Setting` (``pull``, ``back``, ``over_past``, ``end_side``,
+            ``cover_lift``; the others keep their defaults): that setting is executed open loop,
+            with no choice by rollout.
 
     Attributes:
-        chosen: index into :data:`CANDIDATES` of the setting executed (None before ``tighten``).
+        chosen: index into :data:`CANDIDATES` of the setting executed (None before ``tighten``,
+            and when ``params`` set it).
         rollouts: how many candidate rollouts were simulated.
     """
 
     SEGMENTS = ("loop", "place_end", "cover", "tighten", "loop2", "place_end2", "cover2")
+    PARAMS = {"pull": (3, "pull"), "back": (3, "back"), "over_past": (4, "over_past"),
+              "end_side": (5, "end_side"), "cover_lift": (6, "cover_lift")}
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
@@ -305,7 +311,9 @@ class SquareKnotDemonstrator(ChoosingDemonstrator):
         """Gripper keyframes of segment ``k`` given the rope's vertices (base frame)."""
         if k < 3:
             return [make_loop, place_end, cover][k](rope)
-        if k == 3:
+        if k == 3 and self.params:
+            self._rest = from_tighten(Setting(**self.params))
+        elif k == 3:
             self.chosen = 0
             if self.choose_by_rollout and knot_type(rope, lift=UP) == "3_1":
                 rope = self.choose([from_tighten(c) for c in CANDIDATES])
