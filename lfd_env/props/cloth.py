@@ -1,0 +1,163 @@
+"""The cloth prop: a T-shirt as a 2-D flexcomp shell, meshed on a square grid (issue #31, part 2).
+
+The shirt's outline is a T in its own frame: x runs from the hem (x = 0) to the collar
+(x = ``body_length``), y across, centred; the sleeves stand out at the top, ``sleeve_width``
+along x and ``sleeve_length`` beyond the body's sides. The outline is cut into square cells of
+``spacing`` and each cell into two triangles (alternating diagonals, so that the mesh has no
+preferred fold direction); :func:`shirt_mesh` returns it as a ``trimesh.Trimesh``.
+
+Sizes (:data:`SHIRT_SIZES`) are a child's shirts, not an adult's: the PR2 reaches the table
+top-down within about 0.8 m of its shoulders and its head camera sees about 1.1 m across the
+table (docs/robot.md), so a whole shirt must lie within roughly 0.4 x 0.6 m to be reached and
+seen whole, as the paper's small and large shirts were on the real robot's table.
+
+The physics (measured on MuJoCo 4.0.1 with this mesh, scratch runs of session 21, a 3 cm grid
+of the L shirt: 186 vertices, 312 triangles): edges held by equality constraints (the cloth
+does not stretch), bending only (``elastic2d="bend"``) with a Young's modulus of 5 kPa at 2 mm
+thickness (a bending stiffness of about 3e-6 N m, a thin cotton jersey's order), contact with the
+table and itself (``selfcollide="auto"``). Laid flat it stays flat; a sleeve tip pinched and
+carried over the body folds the sleeve in; the hem corners carried to the collar fold the shirt
+in half. A physics step of the cloth alone took about 4.5 ms under load (50 per env step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import trimesh
+
+from lfd_env.camera import ObjectSelector
+from lfd_env.props.base import Prop
+
+if TYPE_CHECKING:
+    from lfd_env.physics import Physics
+    from lfd_env.scene import TableParams
+
+
+@dataclass(frozen=True)
+class ShirtParams:
+    """A T-shirt's size (m), its mesh spacing and its material."""
+
+    body_width: float = 0.32
+    body_length: float = 0.36  # hem to collar
+    sleeve_length: float = 0.09  # beyond the body's side
+    sleeve_width: float = 0.12  # along the body, from the collar down
+    spacing: float = 0.03  # grid cell
+    mass: float = 0.12  # kg
+    young: float = 5e3  # Pa (bending only)
+    thickness: float = 0.002  # m
+    radius: float = 0.003  # m, contact radius of the shell
+    friction: float = 0.8
+    rgba: tuple[float, float, float, float] = (0.2, 0.5, 0.8, 1.0)
+
+    def cells(self) -> tuple[int, int, int, int]:
+        """(cells along x, cells across the body, cells per sleeve across, cells of sleeve along x)."""
+        n = lambda v: int(round(v / self.spacing))  # noqa: E731
+        return n(self.body_length), n(self.body_width), n(self.sleeve_length), n(self.sleeve_width)
+
+
+#: The sizes of the paper's generalisation test (a large shirt demonstrated, others executed).
+SHIRT_SIZES = {
+    "S": ShirtParams(body_width=0.26, body_length=0.30, sleeve_length=0.06, sleeve_width=0.09),
+    "M": ShirtParams(body_width=0.29, body_length=0.33, sleeve_length=0.06, sleeve_width=0.09),
+    "L": ShirtParams(),
+}
+
+
+def shirt_mesh(p: ShirtParams) -> trimesh.Trimesh:
+    """The flat shirt (z = 0) in its own frame: hem at x = 0, collar at x = ``body_length``,
+    centred in y. Vertex order: by x, then by y."""
+    nx, nb, ns, nw = p.cells()
+    if min(nx, nb) < 2 or ns < 1 or not 1 <= nw <= nx:
+        raise ValueError(f"shirt too small for its spacing {p.spacing} m: {p}")
+    ny = nb + 2 * ns
+    cells = np.zeros((nx, ny), bool)
+    cells[:, ns:ns + nb] = True
+    cells[nx - nw:, :] = True
+    used = np.zeros((nx + 1, ny + 1), bool)
+    for i, j in zip(*np.nonzero(cells)):
+        used[i:i + 2, j:j + 2] = True
+    index = -np.ones(used.shape, int)
+    index[used] = np.arange(int(used.sum()))
+    ij = np.argwhere(used).astype(float)
+    vertices = np.c_[ij[:, 0] * p.spacing, (ij[:, 1] - 0.5 * ny) * p.spacing, np.zeros(len(ij))]
+    faces = []
+    for i, j in zip(*np.nonzero(cells)):
+        a, b, c, d = index[i, j], index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]
+        faces += [(a, b, c), (a, c, d)] if (i + j) % 2 else [(a, b, d), (b, c, d)]
+    return trimesh.Trimesh(vertices, np.array(faces), process=False)
+
+
+def shirt_keypoints(mesh: trimesh.Trimesh) -> dict[str, int]:
+    """Vertex indices of the shirt's outer corners: the sleeve tips on the collar's line (left: +y,
+    right: -y) and the hem's corners."""
+    v = mesh.vertices
+    top, hem = v[:, 0].max(), v[:, 0].min()
+    at = lambda mask, key: int(np.flatnonzero(mask)[key(v[mask, 1])])  # noqa: E731
+    return {
+        "left_sleeve": at(np.isclose(v[:, 0], top), np.argmax),
+        "right_sleeve": at(np.isclose(v[:, 0], top), np.argmin),
+        "left_hem": at(np.isclose(v[:, 0], hem), np.argmax),
+        "right_hem": at(np.isclose(v[:, 0], hem), np.argmin),
+    }
+
+
+class ClothProp(Prop):
+    """A T-shirt lying flat on the table (its vertices are placed by the task's layout).
+
+    Its flex is ``<name>/cloth``; vertex k's body ``<name>/cloth_<k>`` (three slide joints each,
+    like the rope's).
+    """
+
+    FLEX = "cloth"
+
+    def __init__(self, params: ShirtParams = ShirtParams(), name: str = "shirt") -> None:
+        super().__init__(name)
+        self.params = params
+        self.mesh = shirt_mesh(params)
+
+    @property
+    def flex_name(self) -> str:
+        """The flex's name in the scene."""
+        return self.scoped(self.FLEX)
+
+    def worldbody(self, table: TableParams) -> str:
+        p = self.params
+        rest = self.mesh.vertices + np.array([table.front + 0.06, 0.0, table.height + p.radius + 0.001])
+        pts = " ".join(f"{x:.6f}" for x in rest.ravel())
+        elems = " ".join(str(int(i)) for i in self.mesh.faces.ravel())
+        r, g, b, a = p.rgba
+        return f"""
+    <flexcomp name="{self.FLEX}" type="direct" dim="2" point="{pts}" element="{elems}" radius="{p.radius}"
+              mass="{p.mass}" rgba="{r} {g} {b} {a}">
+      <edge equality="true" solref="0.002 1"/>
+      <elasticity young="{p.young}" poisson="0.2" thickness="{p.thickness}" elastic2d="bend"/>
+      <contact solref="0.004 1" solimp="0.95 0.99 0.0001" friction="{p.friction} 0.005 0.0001" condim="3"
+               selfcollide="auto" contype="1" conaffinity="3"/>
+    </flexcomp>"""
+
+    def _flex(self, model: mujoco.MjModel) -> int:
+        f = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, self.flex_name)
+        if f < 0:
+            raise ValueError(f"the model has no flex {self.flex_name!r} (was the cloth prop attached?)")
+        return f
+
+    def vertices(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """The cloth's vertex positions (n, 3), world frame, in the mesh's order."""
+        f = self._flex(model)
+        a, n = model.flex_vertadr[f], model.flex_vertnum[f]
+        return data.flexvert_xpos[a:a + n].copy()
+
+    def observed(self, model: mujoco.MjModel) -> ObjectSelector:
+        """The cloth's flex: the cloud is the shirt's visible surface."""
+        return ObjectSelector(flexes=(self._flex(model),))
+
+    def state_shapes(self, model: mujoco.MjModel) -> dict[str, tuple[int, ...]]:
+        return {"cloth": (len(self.mesh.vertices), 3)}
+
+    def state_obs(self, physics: Physics) -> dict[str, np.ndarray]:
+        """``cloth``: the vertices (n, 3) in the base frame."""
+        return {"cloth": physics.world_to_base(self.vertices(physics.model, physics.data)).astype(np.float32)}
