@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from lfd_env import control, integrity, perturb, robot
+from lfd_env import control, integrity, perturb, rewards, robot
 from lfd_env.camera import (KINECT_RANGE, SAMPLING_MODES, CameraParams, HeadCamera, ObjectSelector, make_renderer,
                             resample)
 from lfd_env.grasp import HOLD_FORCE
@@ -113,6 +113,9 @@ class LfdEnv(gym.Env):
             (default: evenly spaced in pixel order, so the same scene gives the same cloud) or
             ``"random"`` (a random subset from the env's generator, as before version 0.2).
         control_hz: rate at which actions are applied (Hz).
+        reward_mode: ``"sparse"`` (default: 1 on the step the task succeeds) or ``"dense"`` (shaped
+            from privileged state, for learning: :mod:`lfd_env.rewards`; rope tasks with a shipped
+            demonstration).
         camera: head camera resolution and depth noise.
         render_size: (width, height) of ``render()`` images.
     """
@@ -121,6 +124,7 @@ class LfdEnv(gym.Env):
     metadata = {"render_modes": _render_modes(), "render_fps": 10}
     SUPPORTED_OBS_MODES = ("pointcloud", "state")
     SUPPORTED_CONTROL_MODES = control.CONTROL_MODES
+    SUPPORTED_REWARD_MODES = ("sparse", "dense")
     SETTLE_TIME = 0.6  # s of simulation after laying out or perturbing objects
     PERTURB_ATTEMPTS = 10  # perturbations drawn before giving up (one leaving rope below the table top is redrawn)
     GRASP_STRANDS = 1  # strands of rope one gripper holds at most (:mod:`lfd_env.grasp`)
@@ -129,7 +133,8 @@ class LfdEnv(gym.Env):
     def __init__(self, *, obs_mode: str = "pointcloud", control_mode: str = "pd_joint_pos",
                  render_mode: str | None = None, obs_points: int = 1024, control_hz: float = 10.0,
                  camera: CameraParams | None = None, render_size: tuple[int, int] = (640, 480),
-                 obs_sampling: str = "stride", rope: dict[str, Any] | None = None) -> None:
+                 obs_sampling: str = "stride", rope: dict[str, Any] | None = None,
+                 reward_mode: str = "sparse") -> None:
         if obs_mode not in self.SUPPORTED_OBS_MODES:
             raise ValueError(f"unknown obs_mode {obs_mode!r}; supported: {self.SUPPORTED_OBS_MODES}")
         if control_mode not in self.SUPPORTED_CONTROL_MODES:
@@ -141,7 +146,10 @@ class LfdEnv(gym.Env):
             raise ValueError(f"unknown render_mode {render_mode!r}; supported: {self.metadata['render_modes']}")
         self._init_kwargs = dict(obs_mode=obs_mode, control_mode=control_mode, render_mode=render_mode,
                                  obs_points=obs_points, control_hz=control_hz, camera=camera, render_size=render_size,
-                                 obs_sampling=obs_sampling, rope=rope)
+                                 obs_sampling=obs_sampling, rope=rope, reward_mode=reward_mode)
+        if reward_mode not in self.SUPPORTED_REWARD_MODES:
+            raise ValueError(f"unknown reward_mode {reward_mode!r}; supported: {self.SUPPORTED_REWARD_MODES}")
+        self.reward_mode = reward_mode
         if rope is not None:
             self.ROPE = rope_params(self, rope)
         if obs_sampling not in SAMPLING_MODES:
@@ -183,6 +191,8 @@ class LfdEnv(gym.Env):
         self._slab = self._table_slab()
         self._rope_monitor = rope.monitor(self.physics, self._slab) if rope is not None else None
         self.selector = self._object_selector()
+        self._progress = self._demo_progress() if reward_mode == "dense" else None
+        self._potentials = (0.0, 0.0)
         self.render_size = render_size
         self._render_cam: mujoco.Renderer | None = None
         self._viewer = None
@@ -262,6 +272,8 @@ class LfdEnv(gym.Env):
         obs = self._observation()
         self._last_obs = obs
         info = self._info(self._evaluate(), physics_error=None)
+        if self._progress is not None:
+            self._potentials = self._dense_potentials()
         return obs, info
 
     def step(self, action):
@@ -288,6 +300,11 @@ class LfdEnv(gym.Env):
         self._last_obs = obs
         ev = self._evaluate()
         reward = float(ev["success"])
+        if self._progress is not None:
+            before, self._potentials = self._potentials, self._dense_potentials()
+            grasps = sum(e == "grasp" for e in self._events.values())
+            reward = rewards.dense_reward(bool(ev["success"]), (before[0], self._potentials[0]),
+                                          (before[1], self._potentials[1]), grasps)
         info = self._info(ev, physics_error=None)
         return obs, reward, bool(ev["success"]), False, info
 
@@ -336,7 +353,7 @@ class LfdEnv(gym.Env):
         return {"init_kwargs": self._init_kwargs, "state": self.get_state(), "np_random": self._np_random,
                 "np_random_seed": getattr(self, "_np_random_seed", None), "spec": getattr(self, "spec", None),
                 "last_obs": self._last_obs, "prev_closed": dict(self._prev_closed), "events": dict(self._events),
-                "visible_points": getattr(self, "_visible_points", 0)}
+                "visible_points": getattr(self, "_visible_points", 0), "potentials": self._potentials}
 
     def __setstate__(self, st: dict[str, Any]) -> None:
         self.__init__(**st["init_kwargs"])
@@ -346,6 +363,7 @@ class LfdEnv(gym.Env):
         self._last_obs = st["last_obs"]
         self._prev_closed, self._events = st["prev_closed"], st["events"]
         self._visible_points = st["visible_points"]
+        self._potentials = st.get("potentials", (0.0, 0.0))
 
     # ---- the robot, for policies (docs/policies.md) ----------------------------------------------
     @property
@@ -438,6 +456,33 @@ class LfdEnv(gym.Env):
             raise ValueError(f"state's grasp part names rope vertices {held.tolist()}, not in -1..{n - 1} "
                              "(a state from another task or rope?)")
         return s
+
+    # ---- the dense reward (lfd_env.rewards) --------------------------------------------------------
+    def _demo_progress(self) -> rewards.DemoProgress:
+        """The progress potential from the task's shipped demonstration's segment-end ropes."""
+        task = getattr(type(self), "TASK", None)
+        if not self.physics.has_rope or task is None or not task.demos:
+            raise ValueError(f"reward_mode='dense' needs a rope task with a shipped demonstration; "
+                             f"{type(self).__name__} has {'none' if task is None or not task.demos else 'no rope'}")
+        from lfd_env.demos import load_demos
+        from lfd_env.paths import asset_path
+
+        demo = load_demos(asset_path("demos", task.demos)).demos[0]
+        ends = [s.state for s in demo.segments[1:]] + ([demo.final_state] if demo.final_state is not None else [])
+        scratch = Physics(self.model, self.spec_scene.rope_prop)
+        k = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+        targets = []
+        for st in ends:
+            scratch.set_state(np.asarray(st, dtype=float)[:k])
+            targets.append(scratch.rope_vertices("base"))
+        return rewards.DemoProgress(np.array(targets))
+
+    def _dense_potentials(self) -> tuple[float, float]:
+        """(progress, approach) potentials of the current state."""
+        rope = self.physics.rope_vertices()
+        tools = np.array([self.physics.tool_pose(a)[:3, 3] for a in robot.ARMS])
+        holding = self.grasper is not None and any(v is not None for v in self.grasper.held.values())
+        return self._progress.potential(rope), rewards.approach_potential(tools, rope, holding)
 
     # ---- internals -----------------------------------------------------------------------------
     def _set_home(self) -> None:
