@@ -116,7 +116,8 @@ class LfdEnv(gym.Env):
         reward_mode: ``"sparse"`` (default: 1 on the step the task succeeds) or ``"dense"`` (shaped
             from privileged state, for learning: :mod:`lfd_env.rewards`; rope tasks with a shipped
             demonstration).
-        camera: head camera resolution and depth noise.
+        camera: head camera resolution and depth noise (a :class:`~lfd_env.camera.CameraParams` or
+            a dict of its fields).
         render_size: (width, height) of ``render()`` images.
     """
 
@@ -159,6 +160,11 @@ class LfdEnv(gym.Env):
         if isinstance(control_hz, bool) or not isinstance(control_hz, (int, float, np.integer, np.floating)) \
                 or not np.isfinite(control_hz) or control_hz <= 0:
             raise ValueError(f"control_hz must be a positive finite number (Hz), got {control_hz!r}")
+        if isinstance(camera, dict):  # e.g. from JSON (lfd-bench --env-kwargs)
+            unknown = sorted(set(camera) - set(CameraParams.__dataclass_fields__))
+            if unknown:
+                raise ValueError(f"unknown camera parameter(s) {unknown}; known: {sorted(CameraParams.__dataclass_fields__)}")
+            camera = CameraParams(**camera)
         if camera is not None and not isinstance(camera, CameraParams):
             raise ValueError(f"camera must be a lfd_env.camera.CameraParams (or None for the Kinect's "
                              f"defaults), got {camera!r}")
