@@ -185,9 +185,9 @@ class LfdEnv(gym.Env):
         self.obs_mode, self.control_mode, self.render_mode = obs_mode, control_mode, render_mode
         self.spec_scene = self._scene_spec()
         self.model = build_model(self.spec_scene)
-        self.physics = Physics(self.model, self.spec_scene.rope_prop)
-        rope = self.spec_scene.rope_prop
-        self.grasper = rope.grasper(self.physics) if rope is not None else None
+        self.physics = Physics(self.model, self.spec_scene.deformable)
+        soft = self.spec_scene.deformable  # the rope or cloth the grippers grasp
+        self.grasper = soft.grasper(self.physics) if soft is not None else None
         self.controller = control.Controller(self.physics, control_mode)
         self.n_substeps = int(round(1.0 / (float(control_hz) * self.model.opt.timestep)))
         if self.n_substeps < 1:
@@ -195,7 +195,7 @@ class LfdEnv(gym.Env):
         self.control_dt = self.n_substeps * self.model.opt.timestep
         self.camera = HeadCamera(self.model, camera or CameraParams())
         self._slab = self._table_slab()
-        self._rope_monitor = rope.monitor(self.physics, self._slab) if rope is not None else None
+        self._rope_monitor = soft.monitor(self.physics, self._slab) if soft is not None else None
         self.selector = self._object_selector()
         self._progress = self._demo_progress() if reward_mode == "dense" else None
         self._potentials = (0.0, 0.0)
@@ -467,7 +467,7 @@ class LfdEnv(gym.Env):
     def _demo_progress(self) -> rewards.DemoProgress:
         """The progress potential from the task's shipped demonstration's segment-end ropes."""
         task = getattr(type(self), "TASK", None)
-        if not self.physics.has_rope or task is None or not task.demos:
+        if self.spec_scene.rope is None or task is None or not task.demos:
             raise ValueError(f"reward_mode='dense' needs a rope task with a shipped demonstration; "
                              f"{type(self).__name__} has {'none' if task is None or not task.demos else 'no rope'}")
         from lfd_env.demos import load_demos
@@ -523,7 +523,7 @@ class LfdEnv(gym.Env):
         unknown = sorted(set(spec) - set(PERTURB_KEYS))
         if unknown:
             raise ValueError(f"unknown perturb key(s) {unknown}; known: {list(PERTURB_KEYS)}")
-        if not self.physics.has_rope:
+        if self.spec_scene.rope is None:
             raise ValueError(f"{type(self).__name__} has no rope to perturb")
         distance, points = spec.get("distance", 0.03), spec.get("points", 5)
         lo, hi = PERTURB_DISTANCE_RANGE

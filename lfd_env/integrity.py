@@ -67,15 +67,23 @@ def rope_integrity_error(points: np.ndarray, rest: float, slab: TableSlab | None
 
 class RopeMonitor:
     """:func:`rope_integrity_error` made cheap enough for every physics step: squared edge
-    lengths against one threshold, and the table test only when some vertex is below the top."""
+    lengths against one threshold, and the table test only when some vertex is below the top.
 
-    def __init__(self, bodies: np.ndarray, rest: float, slab: TableSlab | None,
-                 stretch_bound: float = STRETCH_BOUND, penetration_bound: float = PENETRATION_BOUND) -> None:
+    ``edges`` (E, 2) and ``rest`` (E,) give another object's edges (a cloth's mesh) and their
+    rest lengths; by default the edges join consecutive vertices, all ``rest`` long (a rope).
+    ``name`` starts the errors' names (``"rope_stretched"``, ``"cloth_through_table"``).
+    """
+
+    def __init__(self, bodies: np.ndarray, rest: float | np.ndarray, slab: TableSlab | None,
+                 stretch_bound: float = STRETCH_BOUND, penetration_bound: float = PENETRATION_BOUND,
+                 edges: np.ndarray | None = None, name: str = "rope") -> None:
         self.bodies = np.asarray(bodies, dtype=int)
         self.rest, self.slab = rest, slab
         self.stretch_bound, self.penetration_bound = stretch_bound, penetration_bound
-        self._edge2_max = ((1.0 + stretch_bound) * rest) ** 2
+        self._edges = None if edges is None else np.asarray(edges, dtype=int)
+        self._edge2_max = ((1.0 + stretch_bound) * np.asarray(rest, dtype=float)) ** 2
         self._z_alarm = slab.top - penetration_bound if slab is not None else -np.inf
+        self._stretched, self._through = f"{name}_stretched", f"{name}_through_table"
 
     def error(self, xpos: np.ndarray) -> str | None:
         """The integrity error of the rope given all bodies' world positions ``xpos`` (nbody, 3)."""
@@ -84,12 +92,12 @@ class RopeMonitor:
     def stretch_error(self, xpos: np.ndarray) -> str | None:
         """``"rope_stretched"`` if an edge is longer than the bound allows, else None."""
         p = xpos[self.bodies]
-        d = p[1:] - p[:-1]
-        return "rope_stretched" if np.einsum("ij,ij->i", d, d).max() > self._edge2_max else None
+        d = p[1:] - p[:-1] if self._edges is None else p[self._edges[:, 1]] - p[self._edges[:, 0]]
+        return self._stretched if np.any(np.einsum("ij,ij->i", d, d) > self._edge2_max) else None
 
     def penetration_error(self, xpos: np.ndarray) -> str | None:
         """``"rope_through_table"`` if a vertex centre is deeper in the table than the bound, else None."""
         z = xpos[self.bodies, 2]
         if z.min() < self._z_alarm and table_penetration(xpos[self.bodies], self.slab) > self.penetration_bound:
-            return "rope_through_table"
+            return self._through
         return None

@@ -14,6 +14,7 @@ import numpy as np
 from lfd_env import robot
 
 if TYPE_CHECKING:
+    from lfd_env.props.cloth import ClothProp
     from lfd_env.props.rope import RopeProp
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION  # includes the rods' plastic state
@@ -24,10 +25,12 @@ class Physics:
 
     Args:
         model: the compiled scene.
-        rope: the scene's rope prop, if it has one (its elements are found by its names).
+        rope: the scene's rope prop, if it has one (its elements are found by its names), or its
+            cloth: the ``rope_*`` accessors then read the cloth's vertices (a scene has one
+            deformable object, :attr:`lfd_env.scene.SceneSpec.deformable`).
     """
 
-    def __init__(self, model: mujoco.MjModel, rope: RopeProp | None = None) -> None:
+    def __init__(self, model: mujoco.MjModel, rope: RopeProp | ClothProp | None = None) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         m = model

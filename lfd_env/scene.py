@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from lfd_env.paths import asset_path
-from lfd_env.props import Prop, RopeParams, RopeProp
+from lfd_env.props import ClothProp, Prop, RopeParams, RopeProp
 
 TIMESTEP = 0.002  # s: the rod and contact settings were measured at 2 ms (docs/simulation.md)
 
@@ -63,13 +63,18 @@ class SceneSpec:
         names = [p.name for p in self.props]
         if len(set(names)) != len(names):
             raise ValueError(f"props must have distinct names, got {names}")
-        if sum(isinstance(p, RopeProp) for p in self.props) > 1:
-            raise ValueError("a scene has at most one rope")
+        if sum(isinstance(p, (RopeProp, ClothProp)) for p in self.props) > 1:
+            raise ValueError("a scene has at most one rope or cloth (the deformable object the grippers grasp)")
 
     @property
     def rope_prop(self) -> RopeProp | None:
         """The scene's rope prop, if any."""
         return next((p for p in self.props if isinstance(p, RopeProp)), None)
+
+    @property
+    def deformable(self) -> RopeProp | ClothProp | None:
+        """The scene's deformable object (a rope or a cloth), which the grippers grasp, if any."""
+        return next((p for p in self.props if isinstance(p, (RopeProp, ClothProp))), None)
 
     @property
     def rope(self) -> RopeParams | None:

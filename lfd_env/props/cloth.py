@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 import trimesh
 
+from lfd_env import grasp, integrity
 from lfd_env.camera import ObjectSelector
 from lfd_env.props.base import Prop
 
@@ -123,6 +124,24 @@ class ClothProp(Prop):
     def flex_name(self) -> str:
         """The flex's name in the scene."""
         return self.scoped(self.FLEX)
+
+    #: The cloth has no perturbation handles (its tasks vary its placement instead).
+    handle_names: list[str] = []
+
+    def attach(self, spec: mujoco.MjSpec, table: TableParams) -> None:
+        """The grippers' grasp constraints (one per arm: a pinch holds one vertex), then the shirt."""
+        grasp.add_grasp_equalities(spec, self.scoped(f"{self.FLEX}_0"), 1)
+        super().attach(spec, table)
+
+    def grasper(self, physics: Physics) -> grasp.Grasper:
+        """Pinching: a closing gripper holds the cloth's vertex nearest its tool point between the pads."""
+        return grasp.Grasper(physics, 1)
+
+    def monitor(self, physics: Physics, slab: integrity.TableSlab | None) -> integrity.RopeMonitor:
+        """The cloth's integrity check: no mesh edge stretched, no vertex through the table."""
+        e = self.mesh.edges_unique
+        rest = np.linalg.norm(self.mesh.vertices[e[:, 1]] - self.mesh.vertices[e[:, 0]], axis=1)
+        return integrity.RopeMonitor(physics.rope_bodies, rest, slab, edges=e, name="cloth")
 
     def worldbody(self, table: TableParams) -> str:
         p = self.params

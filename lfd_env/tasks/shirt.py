@@ -1,0 +1,119 @@
+"""T-shirt folding (issue #31, part 2): a shirt lies flat on the table, to be folded as in the paper:
+both sleeves in, then the shirt in half, hem onto collar.
+
+Not registered yet: a task id is declared once its scripted demonstrator, its shipped
+demonstration and the paper's agent work on it end to end (docs/tasks.md).
+
+Success is judged from the cloth's vertices alone (no frame is remembered from the layout):
+
+- each sleeve in: the sleeve's tip lies, seen from above, within :data:`SLEEVE_TOL` (a fraction of
+  the body's length) of the point of the collar line it lands on when the sleeve is folded over
+  at the shoulder (the collar-line vertex ``sleeve_length`` inside the body's side);
+- folded in half: each hem corner lies within :data:`HEM_TOL` of its collar corner (the body's
+  top corner on the same side);
+- the top-down area at most :data:`AREA_MAX` of the flat shirt's (about 0.42 for an ideal fold of
+  the L shirt: half the body).
+
+Neither gripper may hold the cloth.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from lfd_env.env import LfdEnv
+from lfd_env.props.cloth import SHIRT_SIZES, ClothProp, shirt_keypoints
+from lfd_env.scene import SceneSpec
+
+SLEEVE_TOL = 0.2
+HEM_TOL = 0.2
+AREA_MAX = 0.55
+#: Grid (m) on which the top-down area is counted.
+AREA_CELL = 0.01
+
+
+def top_down_area(vertices: np.ndarray, faces: np.ndarray, cell: float = AREA_CELL) -> float:
+    """The area (m^2) the triangles cover seen from above, counted on a ``cell`` grid."""
+    xy = vertices[:, :2]
+    lo, hi = xy.min(axis=0) - cell, xy.max(axis=0) + cell
+    gx = np.arange(lo[0], hi[0], cell) + 0.5 * cell
+    gy = np.arange(lo[1], hi[1], cell) + 0.5 * cell
+    P = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1).reshape(-1, 2)
+    a, b, c = xy[faces[:, 0]], xy[faces[:, 1]], xy[faces[:, 2]]
+    covered = np.zeros(len(P), bool)
+
+    for k in range(0, len(faces), 64):  # triangles in chunks: points x triangles sign tests
+        A, B, C = a[k:k + 64], b[k:k + 64], c[k:k + 64]
+        d1 = (B[:, 0] - A[:, 0]) * (P[:, None, 1] - A[:, 1]) - (B[:, 1] - A[:, 1]) * (P[:, None, 0] - A[:, 0])
+        d2 = (C[:, 0] - B[:, 0]) * (P[:, None, 1] - B[:, 1]) - (C[:, 1] - B[:, 1]) * (P[:, None, 0] - B[:, 0])
+        d3 = (A[:, 0] - C[:, 0]) * (P[:, None, 1] - C[:, 1]) - (A[:, 1] - C[:, 1]) * (P[:, None, 0] - C[:, 0])
+        inside = ((d1 >= 0) & (d2 >= 0) & (d3 >= 0)) | ((d1 <= 0) & (d2 <= 0) & (d3 <= 0))
+        covered |= inside.any(axis=1)
+    return float(covered.sum() * cell * cell)
+
+
+class ShirtFoldEnv(LfdEnv):
+    """A T-shirt (:mod:`lfd_env.props.cloth`) lying flat on the table in front of the PR2, hem toward
+    the robot, to be folded: sleeves in, then in half (see the module for the success check).
+
+    Args:
+        size: ``"S"``, ``"M"`` or ``"L"`` (:data:`lfd_env.props.cloth.SHIRT_SIZES`).
+        **kwargs: as :class:`lfd_env.env.LfdEnv`.
+
+    The layout: the shirt's centre 0.55-0.59 m in front of the robot's base (its hem nearer),
+    shifted up to 3 cm sideways, turned up to 10 degrees, flat on the table. ``obs_mode="state"``
+    adds ``cloth``: the vertices (n, 3) in the base frame.
+    """
+
+    def __init__(self, size: str = "L", **kwargs: Any) -> None:
+        if size not in SHIRT_SIZES:
+            raise ValueError(f"unknown shirt size {size!r}; sizes: {sorted(SHIRT_SIZES)}")
+        self.size = size
+        self.shirt = SHIRT_SIZES[size]
+        super().__init__(**kwargs)
+        self._init_kwargs["size"] = size
+        mesh = self.spec_scene.deformable.mesh
+        self._faces = np.asarray(mesh.faces)
+        self._keys = shirt_keypoints(mesh)
+        self._targets = self._fold_targets(mesh.vertices)
+        self._flat_area = top_down_area(np.asarray(mesh.vertices), self._faces)
+
+    def _scene_spec(self) -> SceneSpec:
+        return SceneSpec(props=(ClothProp(self.shirt),))
+
+    def _fold_targets(self, v: np.ndarray) -> dict[str, int]:
+        """Mesh vertices where each keypoint should end: the sleeve tips' landing points on the collar
+        line, the hem corners' collar corners."""
+        top = np.isclose(v[:, 0], v[:, 0].max())
+        half = 0.5 * self.shirt.body_width
+        inner = half - self.shirt.sleeve_length
+
+        def nearest(mask: np.ndarray, y: float) -> int:
+            idx = np.flatnonzero(mask)
+            return int(idx[np.argmin(np.abs(v[idx, 1] - y))])
+
+        return {"left_sleeve": nearest(top, inner), "right_sleeve": nearest(top, -inner),
+                "left_hem": nearest(top, half), "right_hem": nearest(top, -half)}
+
+    def _layout(self, rng: np.random.Generator) -> None:
+        v = np.asarray(self.spec_scene.deformable.mesh.vertices, dtype=float)
+        centre = 0.5 * (v.max(axis=0) + v.min(axis=0))
+        yaw = np.deg2rad(rng.uniform(-10, 10))
+        c, s = np.cos(yaw), np.sin(yaw)
+        xy = (v[:, :2] - centre[:2]) @ np.array([[c, s], [-s, c]])
+        xy += np.array([rng.uniform(0.55, 0.59), rng.uniform(-0.03, 0.03)])
+        z = self.spec_scene.table.height + self.shirt.radius + 0.001
+        self.physics.set_rope_vertices(np.c_[xy, np.full(len(v), z)])  # the base's xy is the world's
+
+    def _evaluate(self) -> dict[str, Any]:
+        v = self.physics.rope_vertices("world")
+        scale = self.shirt.body_length
+        gaps = {k: float(np.linalg.norm(v[self._keys[k], :2] - v[t, :2]) / scale) for k, t in self._targets.items()}
+        area = top_down_area(v, self._faces) / self._flat_area
+        released = self.grasper is None or all(h is None for h in self.grasper.held.values())
+        folded = (max(gaps["left_sleeve"], gaps["right_sleeve"]) <= SLEEVE_TOL
+                  and max(gaps["left_hem"], gaps["right_hem"]) <= HEM_TOL and area <= AREA_MAX)
+        return {"success": bool(folded and released), "area_ratio": area,
+                **{f"{k}_gap": g for k, g in gaps.items()}}
