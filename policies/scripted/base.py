@@ -46,6 +46,8 @@ class ScriptedDemonstrator:
     #: --params``): name -> (segment index, keyword argument of that segment's keyframe
     #: function). Unset ones keep the module's defaults, so the shipped demonstrations replay.
     PARAMS: dict[str, tuple[int, str]] = {}
+    #: The observation's key of the object's privileged state the keyframes are planned from.
+    STATE_KEY = "rope"
 
     def __init__(self, env: Any, **params: float) -> None:
         unknown = sorted(set(params) - set(self.PARAMS))
@@ -90,7 +92,7 @@ class ScriptedDemonstrator:
             if self.segment >= len(self.SEGMENTS):
                 self.done = True
                 return env.hold_action()
-            rope = np.asarray(observation["rope"], dtype=float)
+            rope = np.asarray(observation[self.STATE_KEY], dtype=float)
             kfs = self.keyframes(self.segment, rope)
             target = env.joint_targets
             gaps = {a: float(target[robot.gripper_index(a)]) for a in robot.ARMS}

@@ -1,0 +1,116 @@
+"""A scripted demonstrator that folds the T-shirt of :class:`lfd_env.tasks.shirt.ShirtFoldEnv`.
+
+Three segments, as the paper's demonstration had:
+
+1. ``left_sleeve``: the left gripper pinches the left sleeve at the middle of its outer edge,
+   lifts it :data:`LIFT`, carries it across the shoulder (the line from the body's top corner to
+   the armpit) to the point mirrored in that line, lays it down and lets go;
+2. ``right_sleeve``: the same with the right gripper and sleeve;
+3. ``fold_half``: both grippers pinch the hem's corners, lift them half the body's length and lay
+   them on the collar's corners (the body's top corners), and let go.
+
+Every target is read from the cloth's vertices at the segment's start (privileged state).
+
+Status (session 21, work in progress, not declared for any task): on the L shirt, layout seed 0,
+both sleeves fold within the success tolerance (gaps 0.16 and 0.12 of the body's length); in the
+half fold the left hem corner is carried onto its collar corner, but the right gripper's grasp
+slips (the 8 N hold bound) as the hem lifts, so the shirt does not fold yet. Joint-space moves
+between far keyframes swung the right arm off its path (a stretched cloth): the hem is carried on
+a half circle of :data:`ARC_STEPS` short moves instead. Each attempt takes 2-3 minutes (the cloth
+and the robot: about 0.5 s per env step on this machine under load).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from policies.scripted.base import READY, ScriptedDemonstrator
+from policies.scripted.motion import Keyframe
+from policies.scripted.overhand import CLOSED, OPEN, grip_pose
+
+#: m above the grasp height where a gripper pinches the cloth (the tool point about 1.3 cm above
+#: the table: the cloth, 3-4 mm up, lies inside the grasp region, the pads clear of the table).
+PINCH = -0.003
+LIFT = 0.06  # m, a sleeve is carried this high
+APPROACH = 0.06  # m above the pinch, where a gripper descends from and retreats to
+LAY = 0.012  # m above the pinch height, where the cloth is let go
+ARC_STEPS = 8  # moves of the hem's half circle onto the collar
+
+
+def reflect(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``p`` mirrored (in the xy plane) in the line through ``a`` and ``b``; z kept."""
+    d = (b - a)[:2] / np.linalg.norm((b - a)[:2])
+    v = p[:2] - a[:2]
+    out = p.copy()
+    out[:2] = a[:2] + 2 * (v @ d) * d - v
+    return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.array([v[0], v[1], 0.0])
+    return v / np.linalg.norm(v)
+
+
+class ShirtFoldDemonstrator(ScriptedDemonstrator):
+    """Folds the shirt in three segments (see the module). Needs ``obs_mode="state"``."""
+
+    SEGMENTS = ("left_sleeve", "right_sleeve", "fold_half")
+    STATE_KEY = "cloth"
+
+    def __init__(self, env: Any, **params: float) -> None:
+        super().__init__(env, **params)
+        e = self.env
+        v = np.asarray(e.spec_scene.deformable.mesh.vertices)
+        p = e.shirt
+        top, half = v[:, 0].max(), 0.5 * p.body_width
+        near = lambda x, y: int(np.argmin(np.hypot(v[:, 0] - x, v[:, 1] - y)))  # noqa: E731
+        armpit_x = top - p.sleeve_width
+        ymax = half + p.sleeve_length
+        self.idx = {}
+        for arm, s in (("left", 1.0), ("right", -1.0)):
+            self.idx[arm] = {"sleeve": near(top - 0.5 * p.sleeve_width, s * ymax), "corner": near(top, s * half),
+                             "armpit": near(armpit_x, s * half), "hem": near(v[:, 0].min(), s * half)}
+
+    def _sleeve(self, arm: str, cloth: np.ndarray) -> list[Keyframe]:
+        i = self.idx[arm]
+        p, a, b = cloth[i["sleeve"]], cloth[i["corner"]], cloth[i["armpit"]]
+        target = reflect(p, a, b)
+        across = _unit(b - a)  # pads close along the shoulder, across the carried edge
+        return [
+            Keyframe({arm: grip_pose(p, across, APPROACH)}, {arm: OPEN}, 2.0),
+            Keyframe({arm: grip_pose(p, across, PINCH)}, {}, 0.8, d_safe=0.0),
+            Keyframe({}, {arm: CLOSED}, 0.4, d_safe=0.0),
+            Keyframe({arm: grip_pose(p, across, LIFT)}, {}, 0.6),
+            Keyframe({arm: grip_pose(target, across, LIFT)}, {}, 1.5),
+            Keyframe({arm: grip_pose(target, across, LAY)}, {}, 0.6, d_safe=0.0),
+            Keyframe({}, {arm: OPEN}, 0.4, d_safe=0.0),
+            Keyframe({arm: grip_pose(target, across, APPROACH)}, {}, 0.6),
+            Keyframe({arm: READY[arm]}, {}, 1.2),
+        ]
+
+    def _half(self, cloth: np.ndarray) -> list[Keyframe]:
+        hem = {arm: cloth[self.idx[arm]["hem"]] for arm in ("left", "right")}
+        to = {arm: cloth[self.idx[arm]["corner"]] for arm in ("left", "right")}
+        line = _unit(hem["left"] - hem["right"])
+        across = {arm: line for arm in hem}  # pads close along the hem
+        high = 0.5 * float(np.linalg.norm((to["left"] - hem["left"])[:2]))
+        pose = lambda pts, h: {arm: grip_pose(pts[arm], across[arm], h) for arm in hem}  # noqa: E731
+        # the hem carried over on a half circle, in short moves (the arms stay on one IK branch)
+        arc = [Keyframe(pose({a: hem[a] + t * (to[a] - hem[a]) for a in hem}, LAY + high * np.sin(np.pi * t)), {}, 0.5)
+               for t in np.linspace(0.0, 1.0, ARC_STEPS + 1)[1:]]
+        return [
+            Keyframe(pose(hem, APPROACH), {"left": OPEN, "right": OPEN}, 2.0),
+            Keyframe(pose(hem, PINCH), {}, 0.8, d_safe=0.0),
+            Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.4, d_safe=0.0),
+            *arc[:-1],
+            Keyframe(pose(to, LAY + 0.01), {}, 0.8, d_safe=0.0),
+            Keyframe({}, {"left": OPEN, "right": OPEN}, 0.4, d_safe=0.0),
+            Keyframe(pose(to, APPROACH), {}, 0.6),
+            Keyframe(dict(READY), {}, 1.5),
+        ]
+
+    def keyframes(self, k: int, cloth: np.ndarray) -> list[Keyframe]:
+        """Gripper keyframes of segment ``k`` from the cloth's vertices (base frame)."""
+        return self._sleeve("left", cloth) if k == 0 else self._sleeve("right", cloth) if k == 1 else self._half(cloth)
