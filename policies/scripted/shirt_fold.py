@@ -12,12 +12,13 @@ Three segments, as the paper's demonstration had:
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
 Status (session 21, work in progress, not declared for any task): on the L shirt, layout seed 0,
-both sleeves fold within the success tolerance (gaps 0.16 and 0.12 of the body's length); in the
-half fold the left hem corner is carried onto its collar corner, but the right gripper's grasp
-slips (the 8 N hold bound) as the hem lifts, so the shirt does not fold yet. Joint-space moves
-between far keyframes swung the right arm off its path (a stretched cloth): the hem is carried on
-a half circle of :data:`ARC_STEPS` short moves instead. Each attempt takes 2-3 minutes (the cloth
-and the robot: about 0.5 s per env step on this machine under load).
+both sleeves fold within the success tolerance (gaps 0.16 and 0.12 of the body's length). The half
+fold does not yet: joint-space moves between far keyframes swung the right arm off its path and
+stretched the cloth, so the hem is carried on a half circle of :data:`ARC_STEPS` short moves; the
+right arm still swings 8 cm sideways as the lift starts (its grasp force reaches 7 N of the 8 N
+hold bound, and at a 1 cm IK clearance it slipped), and the shirt ends bunched, its hem corners
+0.26 and 0.29 of the body's length from the collar corners (success needs 0.2). Each attempt
+takes 2-3 minutes (the cloth and the robot: about 0.5 s per env step on this machine under load).
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         high = 0.5 * float(np.linalg.norm((to["left"] - hem["left"])[:2]))
         pose = lambda pts, h: {arm: grip_pose(pts[arm], across[arm], h) for arm in hem}  # noqa: E731
         # the hem carried over on a half circle, in short moves (the arms stay on one IK branch)
-        arc = [Keyframe(pose({a: hem[a] + t * (to[a] - hem[a]) for a in hem}, LAY + high * np.sin(np.pi * t)), {}, 0.5)
+        arc = [Keyframe(pose({a: hem[a] + t * (to[a] - hem[a]) for a in hem}, LAY + high * np.sin(np.pi * t)), {}, 0.5, d_safe=0.0)
                for t in np.linspace(0.0, 1.0, ARC_STEPS + 1)[1:]]
         return [
             Keyframe(pose(hem, APPROACH), {"left": OPEN, "right": OPEN}, 2.0),
