@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from lfd_env.props import SHIRT_SIZES, ClothProp, ShirtParams
+from lfd_env.props import SHIRT_SIZES, ClothProp, Prop, ShirtParams
 from lfd_env.scene import SceneSpec, TableParams, room_xml
 
 
@@ -39,7 +39,7 @@ def _scene(prop: ClothProp):
     """The table and the shirt alone (no robot), with one mocap hand to pinch a vertex."""
     table = TableParams()
     spec = mujoco.MjSpec.from_string(room_xml(SceneSpec()).replace('<include file="pr2.xml"/>', ""))
-    prop.attach(spec, table)
+    Prop.attach(prop, spec, table)  # the shell alone: no grippers' grasp constraints without a robot
     spec.worldbody.add_body(name="hand", mocap=True, pos=[0, 0, -1])
     e = spec.add_equality(name="pinch", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,
                           name1="hand", name2=f"{prop.name}/cloth_0", active=False)
