@@ -475,13 +475,7 @@ class LfdEnv(gym.Env):
 
         demo = load_demos(asset_path("demos", task.demos)).demos[0]
         ends = [s.state for s in demo.segments[1:]] + ([demo.final_state] if demo.final_state is not None else [])
-        scratch = Physics(self.model, self.spec_scene.rope_prop)
-        k = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
-        targets = []
-        for st in ends:
-            scratch.set_state(np.asarray(st, dtype=float)[:k])
-            targets.append(scratch.rope_vertices("base"))
-        return rewards.DemoProgress(np.array(targets))
+        return rewards.DemoProgress(np.array([self.physics.rope_vertices_in(st) for st in ends]))
 
     def _dense_potentials(self) -> tuple[float, float]:
         """(progress, approach) potentials of the current state."""

@@ -145,6 +145,19 @@ class Physics:
         p = self.data.xpos[self.rope_bodies].copy()
         return self.world_to_base(p) if frame == "base" else p
 
+    def rope_vertices_in(self, state: np.ndarray) -> np.ndarray:
+        """The rope's vertices (n, 3, base frame) in a stored state (an env's ``get_state`` vector,
+        whose first part is ``mjSTATE_INTEGRATION``), on a scratch ``MjData``: the simulation is
+        not touched."""
+        if not hasattr(self, "_scratch"):
+            self._scratch = mujoco.MjData(self.model)
+        d = self._scratch
+        k = mujoco.mj_stateSize(self.model, STATE_SPEC)
+        mujoco.mj_setState(self.model, d, np.asarray(state, dtype=float)[:k], STATE_SPEC)
+        mujoco.mj_kinematics(self.model, d)
+        R, t = d.xmat[self.base_body].reshape(3, 3), d.xpos[self.base_body]
+        return (d.xpos[self.rope_bodies] - t) @ R
+
     def set_rope_vertices(self, points_world: np.ndarray) -> None:
         """Place the rope's vertices (world frame) at rest; call :func:`mujoco.mj_forward` after."""
         p = np.asarray(points_world, dtype=float)

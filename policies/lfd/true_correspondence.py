@@ -13,11 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from lfd_env.demos import Segment
-from lfd_env.physics import STATE_SPEC, Physics
 from policies.lfd.agent import TrajectoryTransferAgent
 from policies.registration.rpm import unit_box
 from policies.registration.tps import tps_fit
@@ -34,15 +32,9 @@ class TrueCorrespondenceAgent(TrajectoryTransferAgent):
 
     privileged = True
 
-    def __init__(self, env: Any, library: Any, **settings: Any) -> None:
-        super().__init__(env, library, **settings)
-        self._scratch = Physics(self.env.model, self.env.spec_scene.rope_prop)
-
     def _demo_vertices(self, seg: Segment) -> np.ndarray:
         """The rope's vertices (base frame) in the state stored at the segment's start."""
-        k = mujoco.mj_stateSize(self.env.model, STATE_SPEC)
-        self._scratch.set_state(np.asarray(seg.state, dtype=float)[:k])
-        return self._scratch.rope_vertices("base")
+        return self.env.physics.rope_vertices_in(seg.state)
 
     def _register(self, seg: Segment, y: np.ndarray) -> Any:
         x = self._demo_vertices(seg)
