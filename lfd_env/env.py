@@ -322,8 +322,8 @@ class LfdEnv(gym.Env):
             return self._render_human()
         return self.render_frame()
 
-    def render_frame(self, camera: str = "overview", size: tuple[int, int] | None = None) -> np.ndarray:
-        """An RGB image (H, W, 3) of the scene from a named camera."""
+    def render_frame(self, camera: str | mujoco.MjvCamera = "overview", size: tuple[int, int] | None = None) -> np.ndarray:
+        """An RGB image (H, W, 3) of the scene from a named camera (or a free ``mujoco.MjvCamera``)."""
         w, h = size or self.render_size
         if self._render_cam is None or (self._render_cam.width, self._render_cam.height) != (w, h):
             if self._render_cam is not None:

@@ -85,3 +85,20 @@ def test_the_fold_check_passes_an_ideal_fold_only(env):
 def test_a_bad_size_is_named():
     with pytest.raises(ValueError, match="unknown shirt size"):
         ShirtFoldEnv(size="XL")
+
+
+def _collide(ct: int, ca: int, other_ct: int, other_ca: int) -> bool:
+    return bool((ct & other_ca) or (other_ct & ca))
+
+
+def test_the_cloth_touches_the_table_and_arms_but_not_the_fingers(env):
+    m = env.model
+    ct, ca = int(m.flex_contype[0]), int(m.flex_conaffinity[0])
+    geom = lambda n: (int(m.geom(n).contype[0]), int(m.geom(n).conaffinity[0]))  # noqa: E731
+    assert _collide(ct, ca, ct, ca) and m.flex_selfcollide[0]  # itself
+    for n in ("table_top", "floor", "l_forearm_col", "r_gripper_palm_col"):
+        assert _collide(ct, ca, *geom(n)), n
+    for arm in "lr":
+        for n in (f"{arm}_gripper_l_finger_col", f"{arm}_gripper_r_pad_col"):
+            assert not _collide(ct, ca, *geom(n)), n
+            assert _collide(*geom(n), *geom("table_top")), n  # the table still stops the fingers

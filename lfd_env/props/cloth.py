@@ -106,6 +106,15 @@ def shirt_keypoints(mesh: trimesh.Trimesh) -> dict[str, int]:
     }
 
 
+#: Contact bits. The cloth (contype 2, conaffinity 3) touches the table, the floor, itself and the
+#: robot's links, but not the fingers and pads (contype 8, conaffinity 1 in a cloth scene; the
+#: table still stops them): a pinch is the grasp constraint, and finger contacts with a 3 mm
+#: shell snagged it. Measured (session 22, the L shirt, layout seed 3): the pads closed on a
+#: vertex pushed it into the cloth around them; opened, they carried the sleeve up and dragged
+#: the body's corner 9 cm as the arm left.
+CLOTH_CONTYPE, CLOTH_CONAFFINITY, FINGER_CONTYPE = 2, 3, 8
+
+
 class ClothProp(Prop):
     """A T-shirt lying flat on the table (its vertices are placed by the task's layout).
 
@@ -129,8 +138,14 @@ class ClothProp(Prop):
     handle_names: list[str] = []
 
     def attach(self, spec: mujoco.MjSpec, table: TableParams) -> None:
-        """The grippers' grasp constraints (one per arm: a pinch holds one vertex), then the shirt."""
+        """The grippers' grasp constraints (one per arm: a pinch holds one vertex), the fingers'
+        contact bits (see :data:`FINGER_CONTYPE`), then the shirt."""
         grasp.add_grasp_equalities(spec, self.scoped(f"{self.FLEX}_0"), 1)
+        fingers = [g for g in spec.geoms if g.name.endswith(("_finger_col", "_pad_col"))]
+        if not fingers:
+            raise ValueError("the cloth prop needs the PR2's finger geoms (*_finger_col, *_pad_col) in the scene")
+        for g in fingers:
+            g.contype = FINGER_CONTYPE
         super().attach(spec, table)
 
     def grasper(self, physics: Physics) -> grasp.Grasper:
@@ -155,7 +170,7 @@ class ClothProp(Prop):
       <edge equality="true" solref="0.002 1"/>
       <elasticity young="{p.young}" poisson="0.2" thickness="{p.thickness}" elastic2d="bend"/>
       <contact solref="0.004 1" solimp="0.95 0.99 0.0001" friction="{p.friction} 0.005 0.0001" condim="3"
-               selfcollide="auto" contype="1" conaffinity="3"/>
+               selfcollide="auto" contype="{CLOTH_CONTYPE}" conaffinity="{CLOTH_CONAFFINITY}"/>
     </flexcomp>"""
 
     def _flex(self, model: mujoco.MjModel) -> int:

@@ -29,15 +29,24 @@ import numpy as np
 
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
-from policies.scripted.overhand import CLOSED, OPEN, grip_pose
+from policies.scripted.overhand import OPEN, grip_pose
 
 #: m above the grasp height where a gripper pinches the cloth (the tool point about 1.3 cm above
 #: the table: the cloth, 3-4 mm up, lies inside the grasp region, the pads clear of the table).
 PINCH = -0.003
-LIFT = 0.06  # m, a sleeve is carried this high
+#: Gap command (m) of a pinching gripper: closed for the grasp (below
+#: ``lfd_env.robot.GRIPPER_CLOSED_BELOW``), but the pads stop at the cloth's two contact radii
+#: instead of squeezing its vertex into them (which left the cloth caught on the fingers after
+#: they opened, and dragged it off as they left).
+CLOSED = 0.006
 APPROACH = 0.06  # m above the pinch, where a gripper descends from and retreats to
 LAY = 0.012  # m above the pinch height, where the cloth is let go
-ARC_STEPS = 8  # moves of the hem's half circle onto the collar
+SLEEVE_PINCH = 0.3  # where a sleeve is pinched on its outer edge: this much of its width from the top
+RISE = 0.7  # a carried point's arc is this much of half its travel high (see fold_arc)
+SLEEVE_SLACK = 0.9  # and lands this much of half its travel beyond the fold line (a sleeve)
+HALF_SLACK = 1.1  # (the hem: a little past the collar, so that it lies on it once the fold settles)
+SLEEVE_STEPS, SLEEVE_MOVE = 6, 0.4  # moves of a sleeve's arc, s each
+ARC_STEPS, HALF_MOVE = 8, 0.5  # moves of the hem's arc onto the collar, s each
 
 
 def reflect(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -46,6 +55,23 @@ def reflect(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     v = p[:2] - a[:2]
     out = p.copy()
     out[:2] = a[:2] + 2 * (v @ d) * d - v
+    return out
+
+
+def fold_arc(p: np.ndarray, target: np.ndarray, rise: float, slack: float, n: int) -> list[tuple[np.ndarray, float]]:
+    """``n`` points (xy, height) carrying ``p`` over onto ``target`` on a half ellipse about their
+    midpoint (on the fold line): ``rise`` times half their distance high, and on the way down
+    ``slack`` times half their distance across (the last point falls short of ``target`` by
+    ``1 - slack`` of it). For ``slack, rise <= 1`` the carried point is never farther from the
+    fold line than it lay, so the cloth between them is never pulled taut and the rest of the
+    shirt is not dragged."""
+    c = 0.5 * (p + target)
+    r = 0.5 * float(np.linalg.norm((target - p)[:2]))
+    out = []
+    for t in np.linspace(0.0, 1.0, n + 1)[1:]:
+        k = np.cos(np.pi * t)
+        xy = c + (k if k >= 0 else slack * k) * (p - c)
+        out.append((xy, rise * r * np.sin(np.pi * t)))
     return out
 
 
@@ -71,7 +97,7 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         ymax = half + p.sleeve_length
         self.idx = {}
         for arm, s in (("left", 1.0), ("right", -1.0)):
-            self.idx[arm] = {"sleeve": near(top - 0.5 * p.sleeve_width, s * ymax), "corner": near(top, s * half),
+            self.idx[arm] = {"sleeve": near(top - SLEEVE_PINCH * p.sleeve_width, s * ymax), "corner": near(top, s * half),
                              "armpit": near(armpit_x, s * half), "hem": near(v[:, 0].min(), s * half)}
 
     def _sleeve(self, arm: str, cloth: np.ndarray) -> list[Keyframe]:
@@ -79,36 +105,37 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         p, a, b = cloth[i["sleeve"]], cloth[i["corner"]], cloth[i["armpit"]]
         target = reflect(p, a, b)
         across = _unit(b - a)  # pads close along the shoulder, across the carried edge
+        arc = [Keyframe({arm: grip_pose(xy, across, PINCH + h)}, {}, SLEEVE_MOVE, d_safe=0.0)
+               for xy, h in fold_arc(p, target, RISE, SLEEVE_SLACK, SLEEVE_STEPS)]
+        end = arc[-1].poses[arm][:3, 3]
         return [
             Keyframe({arm: grip_pose(p, across, APPROACH)}, {arm: OPEN}, 2.0),
             Keyframe({arm: grip_pose(p, across, PINCH)}, {}, 0.8, d_safe=0.0),
             Keyframe({}, {arm: CLOSED}, 0.4, d_safe=0.0),
-            Keyframe({arm: grip_pose(p, across, LIFT)}, {}, 0.6),
-            Keyframe({arm: grip_pose(target, across, LIFT)}, {}, 1.5),
-            Keyframe({arm: grip_pose(target, across, LAY)}, {}, 0.6, d_safe=0.0),
+            *arc[:-1],
+            Keyframe({arm: grip_pose(end, across, LAY)}, {}, SLEEVE_MOVE, d_safe=0.0),
             Keyframe({}, {arm: OPEN}, 0.4, d_safe=0.0),
-            Keyframe({arm: grip_pose(target, across, APPROACH)}, {}, 0.6),
+            Keyframe({arm: grip_pose(end, across, APPROACH)}, {}, 0.6),
             Keyframe({arm: READY[arm]}, {}, 1.2),
         ]
 
     def _half(self, cloth: np.ndarray) -> list[Keyframe]:
         hem = {arm: cloth[self.idx[arm]["hem"]] for arm in ("left", "right")}
         to = {arm: cloth[self.idx[arm]["corner"]] for arm in ("left", "right")}
-        line = _unit(hem["left"] - hem["right"])
-        across = {arm: line for arm in hem}  # pads close along the hem
-        high = 0.5 * float(np.linalg.norm((to["left"] - hem["left"])[:2]))
-        pose = lambda pts, h: {arm: grip_pose(pts[arm], across[arm], h) for arm in hem}  # noqa: E731
-        # the hem carried over on a half circle, in short moves (the arms stay on one IK branch)
-        arc = [Keyframe(pose({a: hem[a] + t * (to[a] - hem[a]) for a in hem}, LAY + high * np.sin(np.pi * t)), {}, 0.5, d_safe=0.0)
-               for t in np.linspace(0.0, 1.0, ARC_STEPS + 1)[1:]]
+        line = _unit(hem["left"] - hem["right"])  # pads close along the hem
+        pose = lambda pts, h: {arm: grip_pose(pts[arm], line, h) for arm in hem}  # noqa: E731
+        arcs = {arm: fold_arc(hem[arm], to[arm], RISE, HALF_SLACK, ARC_STEPS) for arm in hem}
+        arc = [Keyframe({arm: grip_pose(arcs[arm][k][0], line, PINCH + arcs[arm][k][1]) for arm in hem}, {}, HALF_MOVE,
+                        d_safe=0.0) for k in range(ARC_STEPS)]
+        end = {arm: arcs[arm][-1][0] for arm in hem}
         return [
             Keyframe(pose(hem, APPROACH), {"left": OPEN, "right": OPEN}, 2.0),
             Keyframe(pose(hem, PINCH), {}, 0.8, d_safe=0.0),
             Keyframe({}, {"left": CLOSED, "right": CLOSED}, 0.4, d_safe=0.0),
             *arc[:-1],
-            Keyframe(pose(to, LAY + 0.01), {}, 0.8, d_safe=0.0),
+            Keyframe(pose(end, LAY), {}, HALF_MOVE, d_safe=0.0),
             Keyframe({}, {"left": OPEN, "right": OPEN}, 0.4, d_safe=0.0),
-            Keyframe(pose(to, APPROACH), {}, 0.6),
+            Keyframe(pose(end, APPROACH), {}, 0.6),
             Keyframe(dict(READY), {}, 1.5),
         ]
 
