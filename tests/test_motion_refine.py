@@ -62,3 +62,33 @@ def test_joint_transit_removes_the_ik_branch_jump_of_the_overhand_approach():
     assert step[None] > 2.0 and step[1.0] < 0.5  # measured 2.74 and 0.33 rad
     closed = np.flatnonzero(plans[None][:, 7] < 0.04)
     np.testing.assert_allclose(plans[1.0][closed], plans[None][closed], atol=1e-9)
+
+
+def test_local_ik_keeps_short_moves_on_the_arms_branch():
+    """With ``local_ik`` each keyframe is solved from the arm's current joints: three 3 cm moves of
+    the left tool from the ready pose take small joint steps and meet their poses within 1 mm."""
+    import gymnasium as gym
+
+    import lfd_env  # noqa: F401
+    from lfd_env import robot
+    from policies.scripted.base import READY
+    from policies.scripted.motion import Keyframe, plan_segment
+
+    env = gym.make("OverhandKnot-v0", obs_mode="state", disable_env_checker=True).unwrapped
+    env.reset(seed=0)
+    start = env.joint_targets
+    gaps = {a: float(start[robot.gripper_index(a)]) for a in robot.ARMS}
+    to_ready = plan_segment(env.planning_model, env.data.qpos.copy(), start, gaps,
+                            [Keyframe(dict(READY), {}, 1.0)], env.control_dt)
+    q0 = to_ready.joints[-1]
+    moves = []
+    for k in (1, 2, 3):
+        T = READY["left"].copy()
+        T[:3, 3] += [0.03 * k, 0.0, -0.03 * k]
+        moves.append(Keyframe({"left": T}, {}, 0.5))
+    plan = plan_segment(env.planning_model, env.data.qpos.copy(), q0, gaps, moves, env.control_dt, local_ik=True)
+    assert np.abs(np.diff(np.vstack([q0, plan.joints])[:, :7], axis=0)).max() < 0.1
+    assert max(plan.ik_errors) < 1e-3
+    for kf, t in zip(moves, np.cumsum([len(plan.joints) // 3] * 3) - 1):
+        np.testing.assert_allclose(plan.poses[t, 0, :3, 3], kf.poses["left"][:3, 3], atol=1e-3)
+    env.close()

@@ -42,6 +42,8 @@ class ScriptedDemonstrator:
     GUARD_REFINE = False
     #: Passed to :func:`policies.scripted.motion.plan_segment` (``joint_transit``, rad; None: off).
     JOINT_TRANSIT: float | None = None
+    #: Passed to :func:`policies.scripted.motion.plan_segment` (``local_ik``).
+    LOCAL_IK = False
     #: Motion parameters a caller may change (``Class(env, name=value)``, ``lfd-demos record
     #: --params``): name -> (segment index, keyword argument of that segment's keyframe
     #: function). Unset ones keep the module's defaults, so the shipped demonstrations replay.
@@ -99,7 +101,7 @@ class ScriptedDemonstrator:
             # privileged: the full configuration (the demonstrator also reads the rope's state)
             self.plans.append(plan_segment(env.planning_model, env.data.qpos.copy(), target, gaps, kfs,
                                            env.control_dt, guard_refine=self.GUARD_REFINE,
-                                           joint_transit=self.JOINT_TRANSIT))
+                                           joint_transit=self.JOINT_TRANSIT, local_ik=self.LOCAL_IK))
             self._step = 0
             self.segment_started = True
         q = self.plans[-1].joints[self._step]

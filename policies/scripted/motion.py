@@ -23,6 +23,8 @@ _DLS_ITERS = 8
 _IK_TOL = 0.01  # m, worst keyframe position error accepted
 _IK_RETRY_RESTARTS = 12  # random restarts of a keyframe IK that missed at first
 _TRACK_TOL = 0.005  # m, a guarded path-step refinement may end no farther than this off, unless no worse
+_LOCAL_IK_ITERS = 60  # damped least-squares steps of a local keyframe IK (plan_segment's local_ik)
+_LOCAL_IK_TOL = (0.001, 0.01)  # m, rad: a local keyframe IK solution is kept within these
 
 
 @dataclass
@@ -117,7 +119,7 @@ def _interp_pose(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, gaps_start: dict[str, float],
                  keyframes: list[Keyframe], dt: float, guard_refine: bool = False,
-                 joint_transit: float | None = None) -> SegmentPlan:
+                 joint_transit: float | None = None, local_ik: bool = False) -> SegmentPlan:
     """Joint targets that move both grippers through ``keyframes`` at the control period ``dt``.
 
     Args:
@@ -138,6 +140,14 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
             other within one step (measured: 2.7 rad of the overhand's left arm in 0.1 s, the
             tool 10 cm up, on the approach from the ready pose). Off by default: the shipped
             demonstrations were recorded without it.
+        local_ik: solve each keyframe first by damped least squares from the arm's current joints
+            (:data:`_LOCAL_IK_ITERS` steps), keeping that solution when it meets the pose within
+            :data:`_LOCAL_IK_TOL`, and fall back to the collision-aware IK otherwise. The
+            collision-aware IK's restarts may land on another branch even between two keyframes a
+            few centimetres apart; the path between them then flips the arm (measured on the shirt:
+            2.5 rad of the right forearm's roll within 0.3 s while it carried the hem, the tool
+            8 cm off the path, the cloth pulled out of the pinch). Off by default: the shipped
+            demonstrations were recorded without it.
 
     Raises:
         ValueError: if a keyframe pose cannot be reached within 1 cm.
@@ -152,6 +162,15 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
         q_goal, pose_goal = dict(q_cur), dict(pose_cur)
         worst = 0.0
         for arm, pose in kf.poses.items():
+            if local_ik:
+                q_local = kin.dls(arm, q_cur[arm], pose, iters=_LOCAL_IK_ITERS)
+                T = kin.fk(arm, q_local)
+                rot = float(np.linalg.norm(Rotation.from_matrix(pose[:3, :3] @ T[:3, :3].T).as_rotvec()))
+                pos = float(np.linalg.norm(pose[:3, 3] - T[:3, 3]))
+                if pos <= _LOCAL_IK_TOL[0] and rot <= _LOCAL_IK_TOL[1]:
+                    q_goal[arm], pose_goal[arm] = q_local, pose
+                    worst = max(worst, pos)
+                    continue
             full = kin.data.qpos.copy()
             for a in robot.ARMS:
                 full[kin.qadr[a]] = q_cur[a]

@@ -2,23 +2,24 @@
 
 Three segments, as the paper's demonstration had:
 
-1. ``left_sleeve``: the left gripper pinches the left sleeve at the middle of its outer edge,
-   lifts it :data:`LIFT`, carries it across the shoulder (the line from the body's top corner to
-   the armpit) to the point mirrored in that line, lays it down and lets go;
+1. ``left_sleeve``: the left gripper pinches the left sleeve's outer edge near its tip
+   (:data:`SLEEVE_PINCH`), carries it on a half ellipse (:func:`fold_arc`) over the shoulder (the
+   line from the body's top corner to the armpit) toward its mirror image in that line, lays it
+   down and lets go;
 2. ``right_sleeve``: the same with the right gripper and sleeve;
-3. ``fold_half``: both grippers pinch the hem's corners, lift them half the body's length and lay
-   them on the collar's corners (the body's top corners), and let go.
+3. ``fold_half``: both grippers pinch the hem's corners and carry them on half ellipses onto the
+   collar's corners (the body's top corners), a little past them (:data:`HALF_SLACK`), and let go.
 
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
-Status (session 21, work in progress, not declared for any task): on the L shirt, layout seed 0,
-both sleeves fold within the success tolerance (gaps 0.16 and 0.12 of the body's length). The half
-fold does not yet: joint-space moves between far keyframes swung the right arm off its path and
-stretched the cloth, so the hem is carried on a half circle of :data:`ARC_STEPS` short moves; the
-right arm still swings 8 cm sideways as the lift starts (its grasp force reaches 7 N of the 8 N
-hold bound, and at a 1 cm IK clearance it slipped), and the shirt ends bunched, its hem corners
-0.26 and 0.29 of the body's length from the collar corners (success needs 0.2). Each attempt
-takes 2-3 minutes (the cloth and the robot: about 0.5 s per env step on this machine under load).
+Status (session 22, work in progress, not declared for any task). Fixed: the fingers snagged the
+cloth as they opened (they no longer touch it: :data:`lfd_env.props.cloth.FINGER_CONTYPE`), a
+straight carry at a fixed height pulled the cloth taut and dragged the body, approaches and carries
+flipped IK branches (:attr:`JOINT_TRANSIT`, :attr:`LOCAL_IK`). On the L shirt, layout seed 0, all
+four gaps now come within about 0.2 of the body's length (sleeves 0.21 and 0.20, hems 0.10 and
+0.06; success needs 0.2 each). Open: the right arm lays the hem at the collar's corner near the end
+of its reach (elbow straight), where its IK still changes branch; seed 1 fails there (right hem
+0.49), and the sleeves' tips move by up to 0.1 under the half fold. About 70-90 s a layout.
 """
 
 from __future__ import annotations
@@ -85,6 +86,13 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
 
     SEGMENTS = ("left_sleeve", "right_sleeve", "fold_half")
     STATE_KEY = "cloth"
+    #: An open gripper's arm reaches a keyframe on another IK branch in joint space: tracking the
+    #: straight path instead, the right arm's approach to its sleeve flipped branch mid-way (2.9 rad
+    #: of its upper-arm roll within 0.3 s, L shirt, layout seed 0) and was still swinging as it
+    #: pinched, yanking the shirt 7 cm.
+    JOINT_TRANSIT = 1.0
+    #: Keyframes solved from the arm's current joints first (the carries stay on one IK branch).
+    LOCAL_IK = True
 
     def __init__(self, env: Any, **params: float) -> None:
         super().__init__(env, **params)
