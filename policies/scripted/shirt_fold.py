@@ -8,7 +8,7 @@ Three segments, as the paper's demonstration had:
    down and lets go;
 2. ``right_sleeve``: the same with the right gripper and sleeve;
 3. ``fold_half``: both grippers pinch the hem's corners and carry them on half ellipses onto the
-   collar's corners (the body's top corners), a little past them (:data:`HALF_SLACK`), and let go.
+   collar's corners (the body's top corners), and let go.
 
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
@@ -45,7 +45,7 @@ LAY = 0.012  # m above the pinch height, where the cloth is let go
 SLEEVE_PINCH = 0.3  # where a sleeve is pinched on its outer edge: this much of its width from the top
 RISE = 0.7  # a carried point's arc is this much of half its travel high (see fold_arc)
 SLEEVE_SLACK = 0.9  # and lands this much of half its travel beyond the fold line (a sleeve)
-HALF_SLACK = 1.1  # (the hem: a little past the collar, so that it lies on it once the fold settles)
+HALF_SLACK = 1.0  # (the hem: onto the collar; past it, the right arm's reach ends)
 SLEEVE_STEPS, SLEEVE_MOVE = 6, 0.4  # moves of a sleeve's arc, s each
 ARC_STEPS, HALF_MOVE = 8, 0.5  # moves of the hem's arc onto the collar, s each
 
@@ -130,7 +130,9 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
     def _half(self, cloth: np.ndarray) -> list[Keyframe]:
         hem = {arm: cloth[self.idx[arm]["hem"]] for arm in ("left", "right")}
         to = {arm: cloth[self.idx[arm]["corner"]] for arm in ("left", "right")}
-        line = _unit(hem["left"] - hem["right"])  # pads close along the hem
+        # the pads close along the fold's direction: closing along the hem, the right arm met the
+        # collar's corner with its elbow straight and its IK changed branch while it carried
+        line = _unit(to["left"] - hem["left"])
         pose = lambda pts, h: {arm: grip_pose(pts[arm], line, h) for arm in hem}  # noqa: E731
         arcs = {arm: fold_arc(hem[arm], to[arm], RISE, HALF_SLACK, ARC_STEPS) for arm in hem}
         arc = [Keyframe({arm: grip_pose(arcs[arm][k][0], line, PINCH + arcs[arm][k][1]) for arm in hem}, {}, HALF_MOVE,
