@@ -61,9 +61,12 @@ class ShirtParams:
 
 
 #: The sizes of the paper's generalisation test (a large shirt demonstrated, others executed).
+#: S and M lie on the 3 cm grid; their sleeves are three cells long, as the L's: a sleeve two cells
+#: (6 cm) long cannot bend flat over the shoulder on this grid and stood up as a flap (measured,
+#: session 22: the M's sleeve tips stayed 0.26 of its length from their landing points).
 SHIRT_SIZES = {
-    "S": ShirtParams(body_width=0.26, body_length=0.30, sleeve_length=0.06, sleeve_width=0.09),
-    "M": ShirtParams(body_width=0.29, body_length=0.33, sleeve_length=0.06, sleeve_width=0.09),
+    "S": ShirtParams(body_width=0.24, body_length=0.27, sleeve_length=0.09, sleeve_width=0.09),
+    "M": ShirtParams(body_width=0.27, body_length=0.30, sleeve_length=0.09, sleeve_width=0.12),
     "L": ShirtParams(),
 }
 
