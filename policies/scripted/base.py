@@ -62,7 +62,7 @@ class ScriptedDemonstrator:
         self.params = {k: float(v) for k, v in sorted(params.items())}
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         if self.env.obs_mode != "state":
-            raise ValueError("scripted demonstrators read the rope state: make the env with obs_mode='state'")
+            raise ValueError("scripted demonstrators read the object's state: make the env with obs_mode='state'")
         if self.env.control_mode != "pd_joint_pos":
             raise ValueError("scripted demonstrators emit joint targets: use control_mode='pd_joint_pos'")
         self.reset()

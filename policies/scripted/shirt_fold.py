@@ -13,13 +13,16 @@ Three segments, as the paper's demonstration had:
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
 Status (session 22, work in progress, not declared for any task). Fixed: the fingers snagged the
-cloth as they opened (they no longer touch it: :data:`lfd_env.props.cloth.FINGER_CONTYPE`), a
-straight carry at a fixed height pulled the cloth taut and dragged the body, approaches and carries
-flipped IK branches (:attr:`JOINT_TRANSIT`, :attr:`LOCAL_IK`). On the L shirt, layout seed 0, all
-four gaps now come within about 0.2 of the body's length (sleeves 0.21 and 0.20, hems 0.10 and
-0.06; success needs 0.2 each). Open: the right arm lays the hem at the collar's corner near the end
-of its reach (elbow straight), where its IK still changes branch; seed 1 fails there (right hem
-0.49), and the sleeves' tips move by up to 0.1 under the half fold. About 70-90 s a layout.
+cloth as they opened (they no longer touch it: :data:`lfd_env.props.cloth.FINGER_CONTYPE`); a
+straight carry at a fixed height pulled the cloth taut and dragged the body (:func:`fold_arc`);
+approaches and carries flipped IK branches (:attr:`JOINT_TRANSIT`, :attr:`LOCAL_IK`, the hem's
+pads along the fold). Measured with these defaults (scratch runs, one layout seed each, success
+as the task judges it): L layouts 0-9 8/10 and 10-12 2/3 (failures: a sleeve not grasped, a hem
+corner off by 0.44-0.48, a sleeve tip moved to 0.27 by the half fold). The smaller shirts need
+another sleeve pinch: with these defaults S 0/5 and M 3/4; pinching the cuff's corner
+(:data:`SLEEVE_PINCH` 0) S 4/4 (layouts 0-3), and with the pads along the fold as well
+(:data:`SLEEVE_PADS_ALONG_SHOULDER` 0) M 4/5 (5-9), but L 0/4 (its sleeves' corners lie at the
+far end of the arms' reach). About 40-80 s a layout.
 """
 
 from __future__ import annotations
@@ -42,7 +45,8 @@ PINCH = -0.003
 CLOSED = 0.006
 APPROACH = 0.06  # m above the pinch, where a gripper descends from and retreats to
 LAY = 0.012  # m above the pinch height, where the cloth is let go
-SLEEVE_PINCH = 0.3  # where a sleeve is pinched on its outer edge: this much of its width from the top
+SLEEVE_PINCH = 0.3  # where a sleeve is pinched on its outer edge: this much of its width from the top (0: its cuff's corner)
+SLEEVE_PADS_ALONG_SHOULDER = 1  # the pads pinching a sleeve close along the shoulder (1) or the fold (0)
 RISE = 0.7  # a carried point's arc is this much of half its travel high (see fold_arc)
 SLEEVE_SLACK = 0.9  # and lands this much of half its travel beyond the fold line (a sleeve)
 HALF_SLACK = 1.0  # (the hem: onto the collar; past it, the right arm's reach ends)
@@ -112,7 +116,7 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         i = self.idx[arm]
         p, a, b = cloth[i["sleeve"]], cloth[i["corner"]], cloth[i["armpit"]]
         target = reflect(p, a, b)
-        across = _unit(b - a)  # pads close along the shoulder, across the carried edge
+        across = _unit(b - a) if SLEEVE_PADS_ALONG_SHOULDER else _unit(target - p)
         arc = [Keyframe({arm: grip_pose(xy, across, PINCH + h)}, {}, SLEEVE_MOVE, d_safe=0.0)
                for xy, h in fold_arc(p, target, RISE, SLEEVE_SLACK, SLEEVE_STEPS)]
         end = arc[-1].poses[arm][:3, 3]
