@@ -120,7 +120,7 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         for arm, s in (("left", 1.0), ("right", -1.0)):
             self.idx[arm] = {"sleeve": near(top - (SLEEVE_PINCH or 0.0) * p.sleeve_width, s * ymax), "corner": near(top, s * half),
                              "armpit": near(armpit_x, s * half), "hem": near(v[:, 0].min(), s * half)}
-            edge = np.flatnonzero(np.isclose(v[:, 1], s * v[:, 1].max() if s > 0 else v[:, 1].min()))
+            edge = np.flatnonzero(np.isclose(v[:, 1], v[:, 1].max() if s > 0 else v[:, 1].min()))
             self.cuff[arm] = edge[np.argsort(-v[edge, 0])][:-1]  # not the armpit's corner
 
     def _pinch_vertex(self, arm: str, cloth: np.ndarray) -> int:
