@@ -67,6 +67,8 @@ def _silent_violation(env: Any, info: dict[str, Any]) -> bool:
 
     if info.get("physics_error") or not env.physics.has_rope:
         return False
+    if env.spec_scene.rope is None:  # another deformable (a cloth): its own edges and bounds
+        return env._rope_monitor.error(env.data.xpos) is not None
     pts = env.physics.rope_vertices("world")
     return (integrity.rope_stretch(pts, env.spec_scene.rope.spacing) > integrity.STRETCH_BOUND
             or (env._slab is not None and integrity.table_penetration(pts, env._slab) > integrity.PENETRATION_BOUND))
@@ -98,7 +100,9 @@ def soak(task: str, control_mode: str, steps: int, seed: int = 0, episode_steps:
                 stats.bad_options_accepted += 1
             except ValueError:
                 stats.bad_options_refused += 1
-            options = {"perturb": {"distance": float(rng.uniform(0, 0.15))}} if rng.random() < 0.3 else None
+            # (a task without a rope has no perturbation; the draws of a rope task's stream are unchanged)
+            options = ({"perturb": {"distance": float(rng.uniform(0, 0.15))}}
+                       if rng.random() < 0.3 and env.spec_scene.rope is not None else None)
             try:
                 obs, info = env.reset(seed=int(rng.integers(1 << 30)), options=options)
             except Exception as e:  # noqa: BLE001 - a soak counts every crash

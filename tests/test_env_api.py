@@ -69,8 +69,9 @@ def test_state_round_trip_is_exact(task):
     assert np.array_equal(env.get_state(), s)
     cont2 = [env.step(a)[0] for _ in range(3)]
     for o1, o2 in zip(cont1, cont2):
-        assert np.array_equal(o1["rope"], o2["rope"])
-        assert np.array_equal(o1["robot"], o2["robot"])
+        assert o1.keys() == o2.keys() and len(o1) == 3  # points, robot and the object's state
+        for k in o1:
+            assert np.array_equal(o1[k], o2[k]), k
     env.close()
 
 
@@ -82,8 +83,10 @@ def test_documented_shapes_are_real(task):
     assert obs["robot"].shape == (16,) and obs["robot"].dtype == np.float32
     assert env.action_space.shape == (16,)
     assert "``Box(-1, 1, (16,))``" in type(env).__doc__
-    assert f"``rope`` float32 ``({len(env.physics.rope_bodies)}, 3)``" in type(env).__doc__
-    assert obs["rope"].shape == (len(env.physics.rope_bodies), 3)
+    (key,) = set(obs) - {"points", "robot"}
+    n = len(env.physics.rope_bodies)
+    assert f"``{key}`` float32 ``({n}, 3)``" in type(env).__doc__ or f"``{key}`` float32 ``(n, 3)``" in type(env).__doc__
+    assert obs[key].shape == (n, 3)
     assert "is_success" in info
     env.close()
 

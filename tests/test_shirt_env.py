@@ -23,8 +23,10 @@ def test_top_down_area_counts_covered_cells():
     v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     assert top_down_area(v, f, cell=0.005) == pytest.approx(mesh.area, rel=0.03)
     stacked = v.copy()
-    stacked[:, 0] = np.where(v[:, 0] < 0.18, 0.36 - v[:, 0], v[:, 0])  # the lower half mirrored onto the upper
-    assert top_down_area(stacked, f, cell=0.005) < 0.6 * mesh.area
+    stacked[:, 0] = np.where(v[:, 0] < 0.15, 0.30 - v[:, 0], v[:, 0])  # the lower half mirrored onto the upper
+    p = SHIRT_SIZES["L"]  # the lower half of the body hidden, the sleeves not folded
+    body, sleeves = p.body_width * p.body_length, 2 * p.sleeve_length * p.sleeve_width
+    assert top_down_area(stacked, f, cell=0.005) == pytest.approx(0.5 * body + sleeves, rel=0.03)
 
 
 def test_a_flat_shirt_is_seen_lies_on_the_table_and_is_not_folded(env):

@@ -6,13 +6,15 @@ along x and ``sleeve_length`` beyond the body's sides. The outline is cut into s
 ``spacing`` and each cell into two triangles (alternating diagonals, so that the mesh has no
 preferred fold direction); :func:`shirt_mesh` returns it as a ``trimesh.Trimesh``.
 
-Sizes (:data:`SHIRT_SIZES`) are a child's shirts, not an adult's: the PR2 reaches the table
-top-down within about 0.8 m of its shoulders and its head camera sees about 1.1 m across the
-table (docs/robot.md), so a whole shirt must lie within roughly 0.4 x 0.6 m to be reached and
-seen whole, as the paper's small and large shirts were on the real robot's table.
+Sizes (:data:`SHIRT_SIZES`) are a small child's shirts, not an adult's: the table's near edge is
+0.36 m ahead of the robot's base and its arms reach the table top-down, 0.22 m to the side of
+the centre line (where the L's sleeve corners lie), only to about 0.72 m ahead (IK of the pinch
+pose, session 23), so the whole shirt must lie within about 0.34 m along x to be reached, seen
+and on the table. The L (0.27 x 0.30 m body) does, turned by up to 5 degrees; the session-22 L
+(0.32 x 0.36) did not, and its sleeves were missed.
 
 The physics (measured on MuJoCo 4.0.1 with this mesh, scratch runs of session 21, a 3 cm grid
-of the L shirt: 186 vertices, 312 triangles): edges held by equality constraints (the cloth
+of the session-21 large shirt, 0.32 x 0.36 m: 186 vertices, 312 triangles): edges held by equality constraints (the cloth
 does not stretch), bending only (``elastic2d="bend"``) with a Young's modulus of 5 kPa at 2 mm
 thickness (a bending stiffness of about 3e-6 N m, a thin cotton jersey's order), contact with the
 table and itself (``selfcollide="auto"``). Laid flat it stays flat; a sleeve tip pinched and
@@ -42,8 +44,8 @@ if TYPE_CHECKING:
 class ShirtParams:
     """A T-shirt's size (m), its mesh spacing and its material."""
 
-    body_width: float = 0.32
-    body_length: float = 0.36  # hem to collar
+    body_width: float = 0.27
+    body_length: float = 0.30  # hem to collar
     sleeve_length: float = 0.09  # beyond the body's side
     sleeve_width: float = 0.12  # along the body, from the collar down
     spacing: float = 0.03  # grid cell
@@ -61,12 +63,13 @@ class ShirtParams:
 
 
 #: The sizes of the paper's generalisation test (a large shirt demonstrated, others executed).
-#: S and M lie on the 3 cm grid; their sleeves are three cells long, as the L's: a sleeve two cells
+#: Each is one 3 cm cell smaller than the next in width and length; their sleeves are three cells
+#: long, as the L's: a sleeve two cells
 #: (6 cm) long cannot bend flat over the shoulder on this grid and stood up as a flap (measured,
 #: session 22: the M's sleeve tips stayed 0.26 of its length from their landing points).
 SHIRT_SIZES = {
-    "S": ShirtParams(body_width=0.24, body_length=0.27, sleeve_length=0.09, sleeve_width=0.09),
-    "M": ShirtParams(body_width=0.27, body_length=0.30, sleeve_length=0.09, sleeve_width=0.12),
+    "S": ShirtParams(body_width=0.21, body_length=0.24, sleeve_length=0.09, sleeve_width=0.09),
+    "M": ShirtParams(body_width=0.24, body_length=0.27, sleeve_length=0.09, sleeve_width=0.09),
     "L": ShirtParams(),
 }
 

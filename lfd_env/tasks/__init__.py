@@ -3,3 +3,4 @@
 # Importing the modules declares their tasks in the catalogue (lfd_env.catalogue), in this order.
 from lfd_env.tasks import knots  # noqa: E402,F401
 from lfd_env.tasks import clove  # noqa: E402,F401
+from lfd_env.tasks import shirt  # noqa: E402,F401

@@ -88,17 +88,21 @@ def _load(path: Path, demo: int | None) -> tuple[object, object]:
 
 
 def _rope_attr(env: object) -> dict:
-    """The env's rope parameters, as stored in a demonstration file's ``rope`` attribute."""
+    """The env's rope parameters, as stored in a demonstration file's ``rope`` attribute (empty for a
+    task without a rope)."""
     from dataclasses import asdict
 
+    if env.spec_scene.rope is None:  # type: ignore[attr-defined]
+        return {}
     return {k: v for k, v in asdict(env.spec_scene.rope).items() if k != "rgba"}  # type: ignore[attr-defined]
 
 
 def _recorded_rope(lib: object) -> dict:
-    """``{"rope": ...}`` for an env with the rope ``lib`` was recorded with."""
+    """``{"rope": ...}`` for an env with the rope ``lib`` was recorded with (``{}`` without a rope)."""
     from lfd_env.demos.format import recorded_rope
 
-    return {"rope": recorded_rope(lib)}
+    rope = recorded_rope(lib)
+    return {"rope": rope} if rope else {}
 
 
 def _versions() -> dict[str, str]:

@@ -2,7 +2,7 @@
 
 Three segments, as the paper's demonstration had:
 
-1. ``left_sleeve``: the left gripper pinches the left sleeve's outer edge near its tip
+1. ``left_sleeve``: the left gripper pinches the left sleeve's outer edge at (or near) its tip
    (:data:`SLEEVE_PINCH`), carries it on a half ellipse (:func:`fold_arc`) over the shoulder (the
    line from the body's top corner to the armpit) toward its mirror image in that line, lays it
    down and lets go;
@@ -12,19 +12,9 @@ Three segments, as the paper's demonstration had:
 
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
-Status (session 22, work in progress, not declared for any task). Fixed: the fingers snagged the
-cloth as they opened (they no longer touch it: :data:`lfd_env.props.cloth.FINGER_CONTYPE`); a
-straight carry at a fixed height pulled the cloth taut and dragged the body (:func:`fold_arc`);
-approaches and carries flipped IK branches (:attr:`JOINT_TRANSIT`, :attr:`LOCAL_IK`, the hem's
-pads along the fold). Measured with these defaults (scratch runs, one layout seed each, success
-as the task judges it): L layouts 0-9 8/10 and 10-12 2/3 (failures: a sleeve not grasped, a hem
-corner off by 0.44-0.48, a sleeve tip moved to 0.27 by the half fold). The smaller shirts need
-another sleeve pinch: with these defaults S 0/5 and M 3/4; pinching the cuff's corner
-(:data:`SLEEVE_PINCH` 0) S 4/4 (layouts 0-3), and with the pads along the fold as well
-(:data:`SLEEVE_PADS_ALONG_SHOULDER` 0) M 4/5 (5-9), but L 0/4 (its sleeves' corners lie at the
-far end of the arms' reach). The reachable cuff vertex nearest the corner (:data:`SLEEVE_PINCH`
-None, pads along the shoulder): S 4/4 (layouts 5-8), M 3/4 (0-3), L 2/3 (11-13), but L layout 2
-(this module's test) fails with it (left sleeve 0.24). About 40-80 s a layout.
+Status (session 23): the shirts are laid within the arms' top-down reach (their sleeves' corners
+were at or beyond it before, :data:`lfd_env.tasks.shirt.REACH_X`), and the sleeves are pinched at
+their cuffs' corners. Measured in :mod:`benchmarks.shirt` and the README.
 """
 
 from __future__ import annotations
@@ -33,11 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from lfd_env import robot
+from policies.scripted import demonstrates
 from policies.scripted.base import READY, ScriptedDemonstrator
 from policies.scripted.motion import Keyframe
 from policies.scripted.overhand import OPEN, grip_pose
-from policies.trajopt import solve_ik
 
 #: m above the grasp height where a gripper pinches the cloth (the tool point about 1.3 cm above
 #: the table: the cloth, 3-4 mm up, lies inside the grasp region, the pads clear of the table).
@@ -50,10 +39,9 @@ CLOSED = 0.006
 APPROACH = 0.06  # m above the pinch, where a gripper descends from and retreats to
 LAY = 0.012  # m above the pinch height, where the cloth is let go
 #: Where a sleeve is pinched on its outer edge: this much of its width from the top (0: its cuff's
-#: corner), or None: the reachable cuff vertex nearest the corner (see _pinch_vertex).
-SLEEVE_PINCH: float | None = 0.3
-REACH_TOL = 0.003  # m, a pinch pose whose IK misses by more is out of reach
-REACH_MARGIN = 0.03  # m: and so is one whose pose this much farther from the robot is
+#: corner, the sleeve's tip; pinched lower down, a small shirt's tip flopped back and stayed 0.2-0.3
+#: of the body's length from its target, session 22).
+SLEEVE_PINCH = 0.0
 SLEEVE_PADS_ALONG_SHOULDER = 1  # the pads pinching a sleeve close along the shoulder (1) or the fold (0)
 RISE = 0.7  # a carried point's arc is this much of half its travel high (see fold_arc)
 SLEEVE_SLACK = 0.9  # and lands this much of half its travel beyond the fold line (a sleeve)
@@ -93,6 +81,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
+@demonstrates("ShirtFold-v0")
 class ShirtFoldDemonstrator(ScriptedDemonstrator):
     """Folds the shirt in three segments (see the module). Needs ``obs_mode="state"``."""
 
@@ -116,32 +105,13 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         armpit_x = top - p.sleeve_width
         ymax = half + p.sleeve_length
         self.idx = {}
-        self.cuff = {}  # the sleeve's outer edge, from its corner at the collar line down
         for arm, s in (("left", 1.0), ("right", -1.0)):
-            self.idx[arm] = {"sleeve": near(top - (SLEEVE_PINCH or 0.0) * p.sleeve_width, s * ymax), "corner": near(top, s * half),
+            self.idx[arm] = {"sleeve": near(top - SLEEVE_PINCH * p.sleeve_width, s * ymax), "corner": near(top, s * half),
                              "armpit": near(armpit_x, s * half), "hem": near(v[:, 0].min(), s * half)}
-            edge = np.flatnonzero(np.isclose(v[:, 1], v[:, 1].max() if s > 0 else v[:, 1].min()))
-            self.cuff[arm] = edge[np.argsort(-v[edge, 0])][:-1]  # not the armpit's corner
-
-    def _pinch_vertex(self, arm: str, cloth: np.ndarray) -> int:
-        """With :data:`SLEEVE_PINCH` None: the cuff's vertex nearest its collar-line corner that the
-        arm reaches top-down with :data:`REACH_MARGIN` to spare (a larger shirt's corner can lie at
-        or beyond the end of the arms' reach)."""
-        if SLEEVE_PINCH is not None:
-            return self.idx[arm]["sleeve"]
-        e = self.env
-        k = robot.ARMS.index(arm)
-        q = np.asarray(e.joint_targets[8 * k:8 * k + 7], dtype=float)
-        for i in self.cuff[arm]:
-            pose = grip_pose(cloth[i] + np.array([REACH_MARGIN, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), PINCH)
-            res = solve_ik(e.planning_model, pose, arm, init_q=q, qpos=e.data.qpos.copy(), d_safe=0.0, restarts=3)
-            if float(np.max(res.report.pos_err)) <= REACH_TOL:
-                return int(i)
-        return int(self.cuff[arm][-1])
 
     def _sleeve(self, arm: str, cloth: np.ndarray) -> list[Keyframe]:
         i = self.idx[arm]
-        p, a, b = cloth[self._pinch_vertex(arm, cloth)], cloth[i["corner"]], cloth[i["armpit"]]
+        p, a, b = cloth[i["sleeve"]], cloth[i["corner"]], cloth[i["armpit"]]
         target = reflect(p, a, b)
         across = _unit(b - a) if SLEEVE_PADS_ALONG_SHOULDER else _unit(target - p)
         arc = [Keyframe({arm: grip_pose(xy, across, PINCH + h)}, {}, SLEEVE_MOVE, d_safe=0.0)
