@@ -55,3 +55,14 @@ def test_the_oracle_folds_a_small_shirt_through_the_command(tmp_path):
     assert (out / "frames" / f"S_{shirt.BASE_SEED}.png").stat().st_size > 1000
     summary = json.loads((out / "table.json").read_text())
     assert summary["summary"]["S"]["successes"] == 1 and summary["header"]["policy"] == "oracle"
+
+
+def test_the_speed_section_measures_every_size():
+    from benchmarks.speed import SECTIONS
+    from benchmarks.speed import shirt as speed
+
+    assert "shirt" in SECTIONS
+    sec = speed.run(quick=True)
+    assert [r["size"] for r in sec.rows] == ["S", "M", "L"]
+    assert [r["vertices"] for r in sec.rows] == [96, 114, 140]
+    assert all(0 < r["env / physics limit"] <= 1.5 and r["env steps/s"] > 0 for r in sec.rows)

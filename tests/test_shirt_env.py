@@ -1,12 +1,14 @@
-"""ShirtFoldEnv (lfd_env.tasks.shirt, not registered yet): layout, observation, state, the fold check."""
+"""ShirtFoldEnv (lfd_env.tasks.shirt): layout, observation, state, the fold check."""
 
 import pickle
+
+import mujoco
 
 import numpy as np
 import pytest
 
 from lfd_env.props.cloth import shirt_mesh
-from lfd_env.tasks.shirt import AREA_MAX, ShirtFoldEnv, top_down_area
+from lfd_env.tasks.shirt import AREA_MAX, MAX_YAW, REACH_X, ShirtFoldEnv, top_down_area
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +42,25 @@ def test_a_flat_shirt_is_seen_lies_on_the_table_and_is_not_folded(env):
     assert not (term or trunc) and info["physics_error"] is None
     z = env.physics.rope_vertices("world")[:, 2]
     assert np.ptp(z) < 3e-3 and z.min() > env.spec_scene.table.height
+
+
+@pytest.mark.parametrize("size", ["S", "M", "L"])
+def test_every_layout_lies_within_reach_on_the_table(size):
+    e = ShirtFoldEnv(size=size, obs_mode="state", camera={"width": 64, "height": 48})
+    flat = np.asarray(e.spec_scene.deformable.mesh.vertices)
+    xs = []
+    for seed in range(200):
+        e._layout(np.random.default_rng(seed))
+        mujoco.mj_kinematics(e.model, e.data)
+        v = e.physics.rope_vertices("world")
+        assert REACH_X[0] - 3e-4 <= v[:, 0].min() and v[:, 0].max() <= REACH_X[1] + 3e-4, seed
+        assert v[:, 0].min() > e.spec_scene.table.front and np.ptp(v[:, 2]) < 1e-9
+        hem = v[np.isclose(flat[:, 0], 0.0)]  # the hem's row turned by the yaw
+        yaw = np.degrees(np.arctan2(-(hem[-1, 0] - hem[0, 0]), hem[-1, 1] - hem[0, 1]))
+        assert abs(yaw) <= MAX_YAW + 1e-6
+        xs.append(v[:, 0].mean())
+    assert np.ptp(xs) > (0.06 if size == "S" else 0.005)  # placed anywhere along x that fits
+    e.close()
 
 
 def test_layouts_vary_with_the_seed_and_the_state_round_trips(env):

@@ -140,9 +140,11 @@ class ShirtFoldEnv(LfdEnv):
         c, s = np.cos(yaw), np.sin(yaw)
         xy = (v[:, :2] - centre[:2]) @ np.array([[c, s], [-s, c]])
         lo, hi = REACH_X[0] - xy[:, 0].min(), REACH_X[1] - xy[:, 0].max()
-        if lo > hi:
+        if lo > hi + 0.005:
             raise RuntimeError(f"the {self.size} shirt turned {np.rad2deg(yaw):.1f} deg does not fit within {REACH_X}")
-        xy += np.array([rng.uniform(lo, hi), rng.uniform(-0.03, 0.03)])
+        # (the L turned by the full 5 degrees is 0.2 mm longer than REACH_X: it then lies between
+        # the placements that touch either end)
+        xy += np.array([rng.uniform(min(lo, hi), max(lo, hi)), rng.uniform(-0.03, 0.03)])
         z = self.spec_scene.table.height + self.shirt.radius + 0.001
         self.physics.set_rope_vertices(np.c_[xy, np.full(len(v), z)])  # the base's xy is the world's
 
