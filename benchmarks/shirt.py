@@ -49,6 +49,13 @@ def top_camera(env: Any) -> Any:
     return cam
 
 
+def save_frame(rgb: np.ndarray, path: Path) -> None:
+    """Write ``rgb`` as a PNG of 128 colours (a table top, a shirt and grippers: a fifth of the size)."""
+    from PIL import Image
+
+    Image.fromarray(rgb).quantize(128).save(path, optimize=True)
+
+
 def jobs_for(policy: str, sizes: list[str], trials: int, base_seed: int, time_limit: float,
              kwargs: dict[str, Any] | None = None, frames: Path | None = None) -> list[dict[str, Any]]:
     """One job per (size, trial), in that order."""
@@ -105,12 +112,10 @@ def run_trial(job: dict[str, Any]) -> dict[str, Any]:
         if error is not None:
             rec["error"] = "".join(traceback.format_exception_only(type(error), error)).strip()[-500:]
         if job["frames"]:
-            from PIL import Image
-
             after = env.unwrapped.render_frame(top_camera(env.unwrapped), FRAME_SIZE)
             path = Path(job["frames"]) / f"{job['size']}_{job['seed']}.png"
             path.parent.mkdir(parents=True, exist_ok=True)
-            Image.fromarray(np.concatenate([before, after], axis=1)).save(path, optimize=True)
+            save_frame(np.concatenate([before, after], axis=1), path)
     finally:
         env.close()
     rec["wall_s"] = round(time.perf_counter() - t0, 1)
