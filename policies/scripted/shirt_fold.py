@@ -12,9 +12,11 @@ Three segments, as the paper's demonstration had:
 
 Every target is read from the cloth's vertices at the segment's start (privileged state).
 
-Status (session 23): the shirts are laid within the arms' top-down reach (their sleeves' corners
-were at or beyond it before, :data:`lfd_env.tasks.shirt.REACH_X`), and the sleeves are pinched at
-their cuffs' corners. Measured in :mod:`benchmarks.shirt` and the README.
+Measured (``lfd-bench shirt --policy oracle``, layout seeds 1000-1019 of each size, nothing tuned
+on them; benchmarks/results/shirt/oracle): S 19/20, M 20/20, L 19/20. The two failures are near
+misses of the fold check: a hem corner 0.24 of the body's length from its collar corner (S), a
+sleeve tip 0.21 from its target (L). The shipped demonstration is this demonstrator's on the L
+shirt, layout seed 50.
 """
 
 from __future__ import annotations
