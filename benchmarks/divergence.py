@@ -166,7 +166,7 @@ def _check(args: argparse.Namespace) -> None:
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench divergence``."""
     p = sub.add_parser("divergence", help="where the agent's unperturbed run departs from its demonstration")
-    p.add_argument("--task", default="OverhandKnot-v0", choices=lfd_env.registered_tasks())
+    p.add_argument("--task", default="OverhandKnot-v0", choices=lfd_env.catalogue.ids("rope"))
     p.add_argument("--demos", help="demonstration file (default: the one shipped for the task)")
     p.add_argument("--demo", type=argtypes.non_negative_int, default=0, help="which demonstration")
     p.add_argument("--seed", type=argtypes.non_negative_int, default=0)

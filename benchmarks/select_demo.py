@@ -220,7 +220,7 @@ def add_parser(sub: Any) -> None:
 
     p = sub.add_parser("select-demo", help="choose a task's demonstration among candidates by transfer "
                                            "success on validation trials")
-    p.add_argument("--task", required=True, choices=lfd_env.registered_tasks())
+    p.add_argument("--task", required=True, choices=lfd_env.catalogue.ids("rope"))
     p.add_argument("--candidates", required=True, type=Path, help="a demonstration file (lfd-demos record)")
     p.add_argument("--distances", type=argtypes.distances, default=[0.03],
                    help="perturbed distances of stage 2, m (default 0.03)")

@@ -239,7 +239,8 @@ def main(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench tie``."""
     p = sub.add_parser("tie", help="the paper's agent ties a knot from a perturbed start (video + pictures)")
-    p.add_argument("--task", default="OverhandKnot-v0", choices=lfd_env.registered_tasks())
+    p.add_argument("--task", default="OverhandKnot-v0", choices=catalogue.ids("rope"),
+                   help="a rope task (the shirt: lfd-bench shirt)")
     p.add_argument("--demos", help="demonstration file (default: the one shipped for the task)")
     p.add_argument("--demo", type=argtypes.non_negative_int, default=0,
                    help="which demonstration's start state and segments")
