@@ -71,3 +71,26 @@ def test_square_knot_params_fix_one_setting_with_no_rollout():
     assert all(np.array_equal(a.poses[arm], b.poses[arm]) for a, b in zip(kfs, ref) for arm in a.poses)
     assert "left" in kfs[4].poses  # the left drags its pin back: the split pull
     env.close()
+
+
+def test_the_shirt_demonstrators_parameters_apply_to_every_segment_they_name():
+    from policies.scripted import shirt_fold
+
+    env = gym.make("ShirtFold-v0", size="S", obs_mode="state", camera={"width": 64, "height": 48},
+                   disable_env_checker=True).unwrapped
+    obs, _ = env.reset(seed=0)
+    cloth = obs["cloth"].astype(float)
+    default = shirt_fold.ShirtFoldDemonstrator(env)
+    tuned = shirt_fold.ShirtFoldDemonstrator(env, sleeve_slack=0.5, half_rise=0.3, sleeve_pinch=1.0)
+    assert tuned.segment_kwargs(0) == tuned.segment_kwargs(1) == {"pinch": 1.0, "slack": 0.5}
+    assert tuned.segment_kwargs(2) == {"rise": 0.3}
+    end = lambda kfs: kfs[-4].poses  # noqa: E731  (where the cloth is laid)
+    for k, arm in ((0, "left"), (1, "right")):
+        a, b = end(default.keyframes(k, cloth))[arm][:3, 3], end(tuned.keyframes(k, cloth))[arm][:3, 3]
+        assert np.linalg.norm(a - b) > 0.02  # a shorter carry, from the armpit's corner instead of the tip
+    assert tuned.idx["left"]["sleeve"] != default.idx["left"]["sleeve"]
+    peak = lambda kfs: max(kf.poses["left"][2, 3] for kf in kfs[3:-4])  # noqa: E731  (the carry's arc)
+    assert peak(tuned.keyframes(2, cloth)) < peak(default.keyframes(2, cloth)) - 0.01
+    with pytest.raises(ValueError, match="no motion parameters"):
+        shirt_fold.ShirtFoldDemonstrator(env, rise=0.5)
+    env.close()

@@ -45,9 +45,10 @@ class ScriptedDemonstrator:
     #: Passed to :func:`policies.scripted.motion.plan_segment` (``local_ik``).
     LOCAL_IK = False
     #: Motion parameters a caller may change (``Class(env, name=value)``, ``lfd-demos record
-    #: --params``): name -> (segment index, keyword argument of that segment's keyframe
-    #: function). Unset ones keep the module's defaults, so the shipped demonstrations replay.
-    PARAMS: dict[str, tuple[int, str]] = {}
+    #: --params``): name -> (segment index, or a tuple of the segments it applies to, keyword
+    #: argument of that segment's keyframe function). Unset ones keep the module's defaults, so
+    #: the shipped demonstrations replay.
+    PARAMS: dict[str, tuple[int | tuple[int, ...], str]] = {}
     #: The observation's key of the object's privileged state the keyframes are planned from.
     STATE_KEY = "rope"
 
@@ -81,7 +82,10 @@ class ScriptedDemonstrator:
 
     def segment_kwargs(self, k: int) -> dict[str, float]:
         """The keyword arguments of segment ``k``'s keyframe function set by :attr:`params`."""
-        return {self.PARAMS[name][1]: v for name, v in self.params.items() if self.PARAMS[name][0] == k}
+        def applies(seg: int | tuple[int, ...]) -> bool:
+            return k in seg if isinstance(seg, tuple) else k == seg
+
+        return {self.PARAMS[name][1]: v for name, v in self.params.items() if applies(self.PARAMS[name][0])}
 
     def act(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The next joint-target action (pd_joint_pos)."""

@@ -96,6 +96,9 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
     JOINT_TRANSIT = 1.0
     #: Keyframes solved from the arm's current joints first (the carries stay on one IK branch).
     LOCAL_IK = True
+    #: The motion parameters (``lfd-demos record --params``; defaults: the module's constants).
+    PARAMS = {"sleeve_pinch": ((0, 1), "pinch"), "sleeve_slack": ((0, 1), "slack"), "sleeve_rise": ((0, 1), "rise"),
+              "half_slack": (2, "slack"), "half_rise": (2, "rise")}
 
     def __init__(self, env: Any, **params: float) -> None:
         super().__init__(env, **params)
@@ -107,17 +110,18 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
         armpit_x = top - p.sleeve_width
         ymax = half + p.sleeve_length
         self.idx = {}
+        pinch = self.params.get("sleeve_pinch", SLEEVE_PINCH)
         for arm, s in (("left", 1.0), ("right", -1.0)):
-            self.idx[arm] = {"sleeve": near(top - SLEEVE_PINCH * p.sleeve_width, s * ymax), "corner": near(top, s * half),
+            self.idx[arm] = {"sleeve": near(top - pinch * p.sleeve_width, s * ymax), "corner": near(top, s * half),
                              "armpit": near(armpit_x, s * half), "hem": near(v[:, 0].min(), s * half)}
 
-    def _sleeve(self, arm: str, cloth: np.ndarray) -> list[Keyframe]:
+    def _sleeve(self, arm: str, cloth: np.ndarray, rise: float = RISE, slack: float = SLEEVE_SLACK) -> list[Keyframe]:
         i = self.idx[arm]
         p, a, b = cloth[i["sleeve"]], cloth[i["corner"]], cloth[i["armpit"]]
         target = reflect(p, a, b)
         across = _unit(b - a) if SLEEVE_PADS_ALONG_SHOULDER else _unit(target - p)
         arc = [Keyframe({arm: grip_pose(xy, across, PINCH + h)}, {}, SLEEVE_MOVE, d_safe=0.0)
-               for xy, h in fold_arc(p, target, RISE, SLEEVE_SLACK, SLEEVE_STEPS)]
+               for xy, h in fold_arc(p, target, rise, slack, SLEEVE_STEPS)]
         end = arc[-1].poses[arm][:3, 3]
         return [
             Keyframe({arm: grip_pose(p, across, APPROACH)}, {arm: OPEN}, 2.0),
@@ -130,14 +134,14 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
             Keyframe({arm: READY[arm]}, {}, 1.2),
         ]
 
-    def _half(self, cloth: np.ndarray) -> list[Keyframe]:
+    def _half(self, cloth: np.ndarray, rise: float = RISE, slack: float = HALF_SLACK) -> list[Keyframe]:
         hem = {arm: cloth[self.idx[arm]["hem"]] for arm in ("left", "right")}
         to = {arm: cloth[self.idx[arm]["corner"]] for arm in ("left", "right")}
         # the pads close along the fold's direction: closing along the hem, the right arm met the
         # collar's corner with its elbow straight and its IK changed branch while it carried
         line = _unit(to["left"] - hem["left"])
         pose = lambda pts, h: {arm: grip_pose(pts[arm], line, h) for arm in hem}  # noqa: E731
-        arcs = {arm: fold_arc(hem[arm], to[arm], RISE, HALF_SLACK, ARC_STEPS) for arm in hem}
+        arcs = {arm: fold_arc(hem[arm], to[arm], rise, slack, ARC_STEPS) for arm in hem}
         arc = [Keyframe({arm: grip_pose(arcs[arm][k][0], line, PINCH + arcs[arm][k][1]) for arm in hem}, {}, HALF_MOVE,
                         d_safe=0.0) for k in range(ARC_STEPS)]
         end = {arm: arcs[arm][-1][0] for arm in hem}
@@ -154,4 +158,6 @@ class ShirtFoldDemonstrator(ScriptedDemonstrator):
 
     def keyframes(self, k: int, cloth: np.ndarray) -> list[Keyframe]:
         """Gripper keyframes of segment ``k`` from the cloth's vertices (base frame)."""
-        return self._sleeve("left", cloth) if k == 0 else self._sleeve("right", cloth) if k == 1 else self._half(cloth)
+        kw = {name: v for name, v in self.segment_kwargs(k).items() if name != "pinch"}  # the pinch: __init__
+        return (self._sleeve("left", cloth, **kw) if k == 0 else self._sleeve("right", cloth, **kw) if k == 1
+                else self._half(cloth, **kw))
