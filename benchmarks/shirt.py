@@ -67,9 +67,12 @@ def jobs_for(policy: str, sizes: list[str], trials: int, base_seed: int, time_li
 
 
 def failed_parts(info: dict[str, Any]) -> list[str]:
-    """Which parts of the fold check an end ``info`` misses (empty for a folded shirt)."""
+    """Which parts of the fold check an end ``info`` misses (empty for a folded shirt, or an ``info``
+    without the check's values)."""
     from lfd_env.tasks.shirt import AREA_MAX, HEM_TOL, SLEEVE_TOL
 
+    if "area_ratio" not in info:  # no fold check (a physics error's info, or no step taken)
+        return []
     out = [k for k, tol in (("left_sleeve", SLEEVE_TOL), ("right_sleeve", SLEEVE_TOL),
                             ("left_hem", HEM_TOL), ("right_hem", HEM_TOL)) if info.get(f"{k}_gap", 1.0) > tol]
     if info.get("area_ratio", 1.0) > AREA_MAX:
@@ -89,9 +92,14 @@ def run_trial(job: dict[str, Any]) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     rec: dict[str, Any] = {"task": TASK, "size": job["size"], "seed": job["seed"], "policy": job["policy"],
-                           "spec": job["spec"]}
-    env = gym.make(TASK, size=job["size"], obs_mode="state" if is_privileged(job["spec"]) else "pointcloud",
-                   disable_env_checker=True)
+                           "spec": job["spec"], "kwargs": job["kwargs"], "time_limit": job["time_limit"]}
+    try:
+        privileged = is_privileged(job["spec"])
+    except Exception as e:  # a spec that does not load: the episode is the policy's failure
+        rec.update(success=False, steps=0, end="policy_error", cause="policy_error", missed=[],
+                   error="".join(traceback.format_exception_only(type(e), e)).strip()[-500:], wall_s=0.0)
+        return rec
+    env = gym.make(TASK, size=job["size"], obs_mode="state" if privileged else "pointcloud", disable_env_checker=True)
     try:
         obs, info = env.reset(seed=job["seed"])
         before = env.unwrapped.render_frame(top_camera(env.unwrapped), FRAME_SIZE) if job["frames"] else None
@@ -105,8 +113,7 @@ def run_trial(job: dict[str, Any]) -> dict[str, Any]:
             end_cause, error, steps, info = end.cause, end.error, end.steps, end.info
         success = bool(info.get("is_success"))
         rec.update(success=success, steps=steps, end=end_cause,
-                   cause=None if success else (end_cause if end_cause not in ("policy_done", "step_limit", "success")
-                                               else "not_folded"),
+                   cause=None if success else ("not_folded" if end_cause in ("policy_done", "success") else end_cause),
                    missed=[] if success else failed_parts(info),
                    **{k: round(float(v), 4) for k, v in info.items() if k.endswith("_gap") or k == "area_ratio"})
         if error is not None:
@@ -156,34 +163,65 @@ def table_markdown(summary: dict[str, Any], header: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _portable(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with a demonstration file named by its file name (the shipped one's path differs
+    between installs)."""
+    return {k: Path(v).name if k == "library" and isinstance(v, str) else v for k, v in kwargs.items()}
+
+
+def _stored(path: Path, spec: str, kwargs: dict[str, Any], time_limit: float) -> list[dict[str, Any]]:
+    """The records of a run in ``path`` to resume (refusing another kind of run or another policy)."""
+    done = results_io.read_records(path) if path.exists() else []
+    for r in done:
+        if r.get("task") != TASK or "size" not in r or "seed" not in r:
+            raise ValueError(f"{path} is not a run of lfd-bench shirt (a record without task {TASK}, size and seed)")
+        same = ((r.get("spec"), _portable(r.get("kwargs", kwargs)), r.get("time_limit", time_limit))
+                == (spec, _portable(kwargs), time_limit))
+        if not same:
+            raise ValueError(f"{path} holds another policy's run ({r.get('spec')}, {r.get('kwargs')}, time limit "
+                             f"{r.get('time_limit')} s): resume it with the same --policy, --kwargs and --time-limit")
+    return done
+
+
 def run(policy: str, out: Path, sizes: list[str], trials: int, base_seed: int = BASE_SEED, workers: int = 1,
         time_limit: float = 900.0, resume: bool = False, overwrite: bool = False, frames: bool = True,
         kwargs: dict[str, Any] | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run the table into ``out`` and return its summary (see the module)."""
+    """Run the table into ``out`` and return its summary (see the module). The table counts the
+    requested layouts only, whatever else a resumed run holds.
+
+    Raises:
+        ValueError: an unknown policy; ``out`` holding a run without ``resume`` or ``overwrite``, or
+            (to resume) another kind of run or another policy's.
+    """
+    from benchmarks.episode import resolve_policy
     from benchmarks.runner import run_trials
 
     out = Path(out)
+    spec, kw = resolve_policy(policy, TASK, kwargs)  # a bad policy is refused before anything is touched
+    jobs = jobs_for(policy, sizes, trials, base_seed, time_limit, kwargs, out / "frames" if frames else None)
     results_io.check_out(out, ["trials.jsonl"], resume=resume, overwrite=overwrite)
-    out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.jsonl"
-    if overwrite and path.exists() and not resume:
-        path.unlink()
-    done = results_io.read_records(path) if path.exists() else []
+    done = _stored(path, spec, kw, time_limit) if resume else []
+    if overwrite and not resume:
+        for old in [path, out / "table.md", out / "table.json", *sorted((out / "frames").glob("*.png"))]:
+            old.unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     have = {(r["size"], r["seed"]) for r in done}
-    jobs = [j for j in jobs_for(policy, sizes, trials, base_seed, time_limit, kwargs, out / "frames" if frames else None)
-            if (j["size"], j["seed"]) not in have]
-    header = {**meta.header(), "policy": policy, "spec": jobs[0]["spec"] if jobs else None, "sizes": sizes,
-              "trials": trials, "base_seed": base_seed, "time_limit_s": time_limit, "workers": workers}
+    todo = [j for j in jobs if (j["size"], j["seed"]) not in have]
+    header = {**meta.header(), "policy": policy, "spec": spec, "kwargs": kw, "sizes": sizes, "trials": trials,
+              "base_seed": base_seed, "time_limit_s": time_limit, "workers": workers,
+              "resumed_with": len(done) if resume else None}
     records = list(done)
     with open(path, "a") as f:
-        for k, rec in enumerate(run_trials(run_trial, jobs, workers=workers), 1):
+        for k, rec in enumerate(run_trials(run_trial, todo, workers=workers), 1):
             results_io.append_record(f, rec)
             records.append(rec)
             if progress:
-                print(f"[{k}/{len(jobs)}] {rec['size']} seed {rec['seed']}: "
+                print(f"[{k}/{len(todo)}] {rec['size']} seed {rec['seed']}: "
                       f"{'folded' if rec['success'] else 'FAILED ' + str(rec['cause']) + ' ' + ','.join(rec['missed'])}"
                       f" ({rec['wall_s']:.0f} s)", flush=True)
-    summary = summarise(records)
+    wanted = {(j["size"], j["seed"]) for j in jobs}
+    summary = summarise([r for r in records if (r["size"], r["seed"]) in wanted])
     results_io.write_json(out / "table.json", {"header": header, "summary": summary})
     results_io.write_text(out / "table.md", table_markdown(summary, header))
     return summary

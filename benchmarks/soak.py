@@ -67,9 +67,14 @@ def _silent_violation(env: Any, info: dict[str, Any]) -> bool:
 
     if info.get("physics_error") or not env.physics.has_rope:
         return False
-    if env.spec_scene.rope is None:  # another deformable (a cloth): its own edges and bounds
-        return env._rope_monitor.error(env.data.xpos) is not None
     pts = env.physics.rope_vertices("world")
+    if env.spec_scene.rope is None:  # another deformable (a cloth): its mesh's edges at their rest lengths
+        mesh = env.spec_scene.deformable.mesh
+        e = mesh.edges_unique
+        rest = np.linalg.norm(mesh.vertices[e[:, 1]] - mesh.vertices[e[:, 0]], axis=1)
+        stretch = float(np.max(np.linalg.norm(pts[e[:, 1]] - pts[e[:, 0]], axis=1) / rest - 1.0))
+        return (stretch > integrity.STRETCH_BOUND
+                or (env._slab is not None and integrity.table_penetration(pts, env._slab) > integrity.PENETRATION_BOUND))
     return (integrity.rope_stretch(pts, env.spec_scene.rope.spacing) > integrity.STRETCH_BOUND
             or (env._slab is not None and integrity.table_penetration(pts, env._slab) > integrity.PENETRATION_BOUND))
 

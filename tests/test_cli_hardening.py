@@ -247,8 +247,8 @@ def test_every_stored_run_still_reads():
             assert rows and all("task" in r for r in rows), folder
             if (folder / "selection.json").exists():  # an lfd-bench select-demo run
                 assert json.loads((folder / "selection.json").read_text())["rows"], folder
-            elif rows[0]["task"] == "ShirtFold-v0":  # an lfd-bench shirt run (its table once it ends)
-                table = folder / "table.json"
-                assert not table.exists() or json.loads(table.read_text())["summary"], folder
+            elif rows[0]["task"] == "ShirtFold-v0":  # an lfd-bench shirt run, with its table
+                summary = json.loads((folder / "table.json").read_text())["summary"]
+                assert sum(r["trials"] for r in summary.values()) == len(rows), folder
             else:
                 perturbation.read_run(folder, "cells", "trials")

@@ -85,10 +85,12 @@ def test_the_shirt_demonstrators_parameters_apply_to_every_segment_they_name():
     assert tuned.segment_kwargs(0) == tuned.segment_kwargs(1) == {"pinch": 1.0, "slack": 0.5}
     assert tuned.segment_kwargs(2) == {"rise": 0.3}
     end = lambda kfs: kfs[-4].poses  # noqa: E731  (where the cloth is laid)
+    shorter = shirt_fold.ShirtFoldDemonstrator(env, sleeve_slack=0.5)
     for k, arm in ((0, "left"), (1, "right")):
-        a, b = end(default.keyframes(k, cloth))[arm][:3, 3], end(tuned.keyframes(k, cloth))[arm][:3, 3]
-        assert np.linalg.norm(a - b) > 0.02  # a shorter carry, from the armpit's corner instead of the tip
-    assert tuned.idx["left"]["sleeve"] != default.idx["left"]["sleeve"]
+        a, b = end(default.keyframes(k, cloth))[arm][:3, 3], end(shorter.keyframes(k, cloth))[arm][:3, 3]
+        assert np.linalg.norm(a - b) > 0.02  # a shorter carry
+    assert shorter.idx == default.idx  # pinched at the same vertices
+    assert tuned.idx["left"]["sleeve"] != default.idx["left"]["sleeve"]  # pinched at the armpit's corner
     peak = lambda kfs: max(kf.poses["left"][2, 3] for kf in kfs[3:-4])  # noqa: E731  (the carry's arc)
     assert peak(tuned.keyframes(2, cloth)) < peak(default.keyframes(2, cloth)) - 0.01
     with pytest.raises(ValueError, match="no motion parameters"):

@@ -1,5 +1,7 @@
 """The Gymnasium surface of every registered task: checkers, spaces, determinism, state, bad input."""
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -85,7 +87,9 @@ def test_documented_shapes_are_real(task):
     assert "``Box(-1, 1, (16,))``" in type(env).__doc__
     (key,) = set(obs) - {"points", "robot"}
     n = len(env.physics.rope_bodies)
-    assert f"``{key}`` float32 ``({n}, 3)``" in type(env).__doc__ or f"``{key}`` float32 ``(n, 3)``" in type(env).__doc__
+    doc = type(env).__doc__
+    # a fixed count, or ``(n, 3)`` with each size's count listed (the shirt's)
+    assert f"``{key}`` float32 ``({n}, 3)``" in doc or (f"``{key}`` float32 ``(n, 3)``" in doc and re.search(rf"\b{n}\b", doc))
     assert obs[key].shape == (n, 3)
     assert "is_success" in info
     env.close()

@@ -66,3 +66,43 @@ def test_the_speed_section_measures_every_size():
     assert [r["size"] for r in sec.rows] == ["S", "M", "L"]
     assert [r["vertices"] for r in sec.rows] == [96, 114, 140]
     assert all(0 < r["env / physics limit"] <= 1.5 and r["env steps/s"] > 0 for r in sec.rows)
+
+
+def test_an_info_without_the_fold_check_misses_nothing_named():
+    assert shirt.failed_parts({"physics_error": "cloth_stretched"}) == []
+
+
+def _fake_trials(calls):
+    def run_trials(trial, jobs, workers=1, **_):
+        for j in jobs:
+            calls.append((j["size"], j["seed"]))
+            yield {"task": shirt.TASK, "size": j["size"], "seed": j["seed"], "policy": j["policy"], "spec": j["spec"],
+                   "kwargs": j["kwargs"], "time_limit": j["time_limit"], "success": j["seed"] % 2 == 0,
+                   "cause": None if j["seed"] % 2 == 0 else "not_folded", "missed": [], "wall_s": 0.0}
+    return run_trials
+
+
+def test_resume_runs_what_is_missing_and_counts_only_what_was_asked(tmp_path, monkeypatch):
+    import benchmarks.runner
+
+    calls = []
+    monkeypatch.setattr(benchmarks.runner, "run_trials", _fake_trials(calls))
+    out = tmp_path / "run"
+    s = shirt.run("oracle", out, ["S"], 3, base_seed=10, frames=False, progress=False)
+    assert calls == [("S", 10), ("S", 11), ("S", 12)] and s["S"]["successes"] == 2
+    calls.clear()
+    s = shirt.run("oracle", out, ["S", "M"], 2, base_seed=10, resume=True, frames=False, progress=False)
+    assert calls == [("M", 10), ("M", 11)]  # S 10 and 11 were run
+    assert s["S"]["trials"] == 2 and s["M"]["trials"] == 2  # S 12 is stored but not asked for
+    header = json.loads((out / "table.json").read_text())["header"]
+    assert header["spec"].endswith("ShirtFoldDemonstrator") and header["resumed_with"] == 3
+    with pytest.raises(ValueError, match="another policy's run"):
+        shirt.run("random", out, ["S"], 2, base_seed=10, resume=True, frames=False, progress=False)
+    calls.clear()
+    s = shirt.run("oracle", out, ["S"], 2, base_seed=10, resume=True, frames=False, progress=False)
+    assert calls == [] and s["S"]["trials"] == 2  # nothing left to run: the table again
+    with pytest.raises(ValueError, match="unknown policy"):
+        shirt.run("nope", out, ["S"], 1, overwrite=True, frames=False, progress=False)
+    assert len((out / "trials.jsonl").read_text().splitlines()) == 5  # a refused overwrite deletes nothing
+    shirt.run("oracle", out, ["L"], 1, overwrite=True, frames=False, progress=False)
+    assert [json.loads(x)["size"] for x in (out / "trials.jsonl").read_text().splitlines()] == ["L"]

@@ -54,11 +54,12 @@ def run(quick: bool = False) -> Section:
             "real-time factor": env.control_dt / t_step,
         })
         env.close()
+    sub = env.n_substeps
     notes = [
-        "ShirtFold-v0, layout seed 0, arms holding still, 640x480 head camera; one env step = 0.1 s = "
-        "50 physics steps of 2 ms.",
-        "'physics-limited' = 1 / (50 x mj_step time) on the same model in the same run; 'env / physics "
+        f"ShirtFold-v0, layout seed 0, arms holding still, 640x480 head camera; one env step = {sub} physics "
+        "steps.",
+        f"'physics-limited' = 1 / ({sub} x mj_step time) on the same model in the same run; 'env / physics "
         "limit' is the share of an env step spent in physics (the rest: the point cloud, the fold check, "
-        f"Python). {n_steps} env steps and {50 * n_steps} mj_steps per figure.",
+        f"Python). {n_steps} env steps and {sub * n_steps} mj_steps per figure.",
     ]
     return Section("Environment: ShirtFold-v0", rows, notes)
