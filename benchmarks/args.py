@@ -121,6 +121,13 @@ def registered_tasks() -> list[str]:
     return lfd_env.registered_tasks()
 
 
+def rope_tasks() -> list[str]:
+    """The registered tasks with a rope (those the perturbation experiments apply to)."""
+    from lfd_env import catalogue
+
+    return catalogue.ids("rope")
+
+
 def check_demos(args: argparse.Namespace) -> None:
     """Before ``tie`` or ``divergence`` runs: its demonstration file (``--demos``, else the one
     shipped for ``--task``) loads, holds ``--task``'s demonstrations, and has a demonstration

@@ -134,7 +134,7 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("evalset", help="make or list the evaluation sets")
     ss = p.add_subparsers(dest="evalset_command", required=True)
     m = ss.add_parser("make", help="draw the sets' start states and write them")
-    m.add_argument("--tasks", required=True, type=argtypes.choice_list(argtypes.registered_tasks, "tasks"))
+    m.add_argument("--tasks", required=True, type=argtypes.choice_list(argtypes.rope_tasks, "rope tasks"))
     m.add_argument("--sets", default=list(RECIPES), type=argtypes.choice_list(list(RECIPES), "sets"),
                    help=f"comma-separated, of {', '.join(RECIPES)} (default: all)")
     m.add_argument("--out-dir", help="folder of the <task>.h5 files (default: the source tree's assets/evalsets)")

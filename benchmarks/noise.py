@@ -112,7 +112,7 @@ def run(tasks: Sequence[str], voxels: Sequence[float], seeds: Sequence[int], out
 
 def main(args: argparse.Namespace) -> int:
     """Print (and write) the noise floor."""
-    tasks = args.tasks or list(DEMO_FILES)
+    tasks = args.tasks or _rope_demos()
     out = Path(args.out) if args.out else meta.results_dir() / "registration_noise"
     try:
         results_io.check_out(out, ["noise.json"], overwrite=args.overwrite, what="a noise table",
@@ -127,11 +127,15 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rope_demos() -> list[str]:
+    return [t for t in DEMO_FILES if t in argtypes.rope_tasks()]
+
+
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench noise``."""
     p = sub.add_parser("noise", help="the registration's noise floor: the warp between two views of one scene")
-    p.add_argument("--tasks", type=argtypes.choice_list(DEMO_FILES, "tasks with a shipped demonstration"),
-                   help="comma-separated task ids (default: every task with a shipped demonstration)")
+    p.add_argument("--tasks", type=argtypes.choice_list(_rope_demos, "rope tasks with a shipped demonstration"),
+                   help="comma-separated task ids (default: every rope task with a shipped demonstration)")
     p.add_argument("--voxels", type=argtypes.voxels, default=[0.02, 0.025],
                    help=f"comma-separated voxel sizes in (0, {argtypes.MAX_VOXEL:g}] m (default 0.02,0.025)")
     p.add_argument("--seeds", type=argtypes.seeds, default=list(range(8)),

@@ -407,7 +407,7 @@ def main(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     """Register ``lfd-bench perturbation``."""
     p = sub.add_parser("perturbation", help="the paper's Table 1: success against perturbation distance")
-    p.add_argument("--tasks", type=argtypes.choice_list(argtypes.registered_tasks, "tasks"),
+    p.add_argument("--tasks", type=argtypes.choice_list(argtypes.rope_tasks, "rope tasks"),
                    help="comma-separated task ids (default: every registered knot task)")
     p.add_argument("--distances", type=argtypes.distances,
                    help=f"comma-separated d_pert values in [0, {argtypes.MAX_DISTANCE:g}] m (default 0.03,0.10)")

@@ -107,7 +107,9 @@ def test_bench_bad_arguments_are_usage_errors(capsys):
     assert "a number expected, got 'abc'" in _usage_error(["perturbation", "--distances", "abc"], capsys)
     assert "unknown speed sections 'foo'" in _usage_error(["speed", "--only", "foo"], capsys)
     err = _usage_error(["perturbation", "--tasks", "Nope-v0"], capsys)
-    assert "unknown tasks 'Nope-v0'" in err and all(t in err for t in lfd_env.registered_tasks())
+    assert "unknown rope tasks 'Nope-v0'" in err and all(t in err for t in lfd_env.catalogue.ids("rope"))
+    for cmd in (["perturbation", "--tasks"], ["evalset", "make", "--tasks"], ["noise", "--tasks"], ["tie", "--task"]):
+        assert "ShirtFold-v0" in _usage_error([*cmd, "ShirtFold-v0"], capsys)  # rope experiments only
     err = _usage_error(["noise", "--tasks", "Nope-v0"], capsys)
     assert "Nope-v0" in err and "OverhandKnot-v0" in err
     assert "seeds are non-negative" in _usage_error(["noise", "--seeds=-1"], capsys)
