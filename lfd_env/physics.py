@@ -129,6 +129,15 @@ class Physics:
         Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
         return Ti
 
+    def body_pose_in_base(self, body: str) -> np.ndarray:
+        """A body's pose in the robot base frame: position (3) then quaternion (w, x, y, z)."""
+        b = self.model.body(body).id
+        Ti = self.base_inv()
+        R = Ti[:3, :3] @ self.data.xmat[b].reshape(3, 3)
+        q = np.empty(4)
+        mujoco.mju_mat2Quat(q, R.ravel())
+        return np.r_[Ti[:3, :3] @ self.data.xpos[b] + Ti[:3, 3], q]
+
     def world_to_base(self, points: np.ndarray) -> np.ndarray:
         """Express world points in the robot base frame."""
         Ti = self.base_inv()

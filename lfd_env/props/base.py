@@ -53,10 +53,15 @@ class Prop:
         """The prop's ``<equality>`` children (MJCF) among its own elements."""
         return ""
 
+    def asset(self) -> str:
+        """The prop's ``<asset>`` children (MJCF), e.g. its meshes."""
+        return ""
+
     def mjcf(self, table: TableParams) -> str:
         """The prop's whole MJCF model."""
-        return (f'<mujoco model="{self.name}">{COMPILER}<worldbody>{self.worldbody(table)}</worldbody>'
-                f"<equality>{self.equality()}</equality></mujoco>")
+        asset = self.asset()
+        return (f'<mujoco model="{self.name}">{COMPILER}' + (f"<asset>{asset}</asset>" if asset else "")
+                + f"<worldbody>{self.worldbody(table)}</worldbody><equality>{self.equality()}</equality></mujoco>")
 
     def attach(self, spec: mujoco.MjSpec, table: TableParams) -> None:
         """Add the prop to the scene's ``spec`` (at the end of its world body and constraints)."""
