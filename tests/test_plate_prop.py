@@ -4,16 +4,17 @@ import numpy as np
 import pytest
 
 from lfd_env.env import LfdEnv
-from lfd_env.props.plate import PlateParams, PlateProp, outline, plate_mesh
+from lfd_env.props.plate import PlateParams, PlateProp, outline, plate_mesh, plate_parts
 from lfd_env.scene import SceneSpec
 
 
 @pytest.mark.parametrize("shape,length,width", [("round", 0.27, 0.27), ("round", 0.21, 0.21),
                                                 ("oval", 0.30, 0.22), ("rect", 0.28, 0.20)])
-def test_the_mesh_is_a_closed_convex_dish_of_the_stated_size(shape, length, width):
+def test_the_plate_is_closed_convex_parts_of_a_dish_of_the_stated_size(shape, length, width):
     p = PlateParams(shape=shape, length=length, width=width)
+    parts = plate_parts(p)
+    assert len(parts) == p.segments + 1 and all(m.is_watertight and m.is_convex for m in parts)
     m = plate_mesh(p)
-    assert m.is_watertight and m.is_convex
     lo, hi = m.bounds
     size = hi - lo
     expect_x = width if shape == "round" else length
@@ -21,6 +22,15 @@ def test_the_mesh_is_a_closed_convex_dish_of_the_stated_size(shape, length, widt
     assert lo[2] == 0.0
     foot = m.vertices[np.isclose(m.vertices[:, 2], 0.0)]
     assert np.ptp(foot[:, 1]) == pytest.approx(p.foot * width, abs=2e-3)  # the underside rises to the rim
+    # under the rim's edge there is room: a vertical line just inside the rim meets the wall only
+    # near the top
+    column = np.c_[np.zeros(50), np.full(50, 0.5 * width - 0.01), np.linspace(0.0, p.height, 50)]
+    solid = np.zeros(50, bool)
+    for part in parts:  # inside a convex part: behind every face's plane
+        d = np.einsum(
+            "pfk,fk->pf", column[:, None, :] - part.triangles[None, :, 0, :], part.face_normals)
+        solid |= (d <= 1e-9).all(axis=1)
+    assert solid.any() and column[solid, 2].min() > 0.6 * p.height
 
 
 def test_outlines_are_centred_and_the_rect_has_rounded_corners():
@@ -65,5 +75,5 @@ def test_a_plate_lies_still_on_the_table_is_seen_and_its_pose_is_its_state():
     pts = obs["points"]
     centre = obs["plate"][:3]
     assert np.all(np.abs(pts[:, 0] - centre[0]) <= 0.15 + 0.01) and np.all(np.abs(pts[:, 1] - centre[1]) <= 0.11 + 0.01)
-    assert np.all((pts[:, 2] >= centre[2] - 0.005) & (pts[:, 2] <= centre[2] + 0.025 + 0.005))
+    assert np.all((pts[:, 2] >= centre[2] - 0.005) & (pts[:, 2] <= centre[2] + 0.03 + 0.005))
     env.close()

@@ -1,16 +1,18 @@
 """The plate prop: a rigid dinner plate with a free joint, its shape made with trimesh (issue #32).
 
-A plate is a shallow dish: a flat foot ring on the table and a rim ``height`` above it, wider
-than the foot. MuJoCo collides with a mesh's convex hull, so the plate is that hull, a frustum
-from the foot's outline (z = 0) to the rim's (z = ``height``); its underside rises from the foot
-to the rim's edge, which is where a gripper's lower finger gets under it. Outlines: ``round``
-(a circle of ``width``), ``oval`` (an ellipse ``length`` x ``width``) and ``rect`` (a rectangle
-with corners rounded by ``corner``).
+A plate is a shallow dish: a flat floor on the table (the foot, ``foot`` of the rim's outline)
+and a thin wall (``wall`` thick) rising from the floor's edge to the rim, ``height`` above the
+table. MuJoCo collides with each mesh's convex hull, so the dish is made of convex parts
+(:func:`plate_parts`): the floor, and one wall piece per outline edge. Under the wall there is
+free space that narrows from the rim's edge to the foot, which is where a gripper's lower finger
+gets under the rim. Outlines: ``round`` (a circle of ``width``), ``oval`` (an ellipse ``length``
+x ``width``) and ``rect`` (a rectangle with corners rounded by ``corner``).
 
 Material (typical figures for a glazed stoneware dinner plate, not a measured one): 27 cm across,
-0.55 kg, rim 2.5 cm above the table, foot ring about 63 % of the width; glazed ceramic on a
-wooden table slides at a friction coefficient of about 0.4 (the contact takes the larger of the
-two geoms' coefficients: the grippers' pads, 1.5, against the plate).
+0.55 kg, rim 3 cm above the table, foot about 63 % of the width, 4 mm of stoneware (the parts'
+volume then gives a density of about 2,400 kg/m^3, stoneware's order); glazed ceramic on a
+wooden table slides at a friction coefficient of about 0.4 (a contact takes the larger of its two
+geoms' coefficients: the grippers' pads, 1.5, against the plate).
 """
 
 from __future__ import annotations
@@ -40,9 +42,10 @@ class PlateParams:
     shape: str = "round"
     width: float = 0.27  # across (y): the diameter of a round plate
     length: float = 0.27  # along x (oval and rect); a round plate uses width
-    height: float = 0.025  # the rim above the table
+    height: float = 0.03  # the rim above the table
     foot: float = 0.63  # the foot ring's outline as a fraction of the rim's
     corner: float = 0.03  # corner radius of a rect
+    wall: float = 0.004  # thickness of the floor and the wall
     mass: float = 0.55
     friction: float = 0.4
     segments: int = 48  # outline vertices
@@ -80,12 +83,25 @@ def outline(p: PlateParams) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def plate_mesh(p: PlateParams) -> trimesh.Trimesh:
-    """The plate as a closed convex mesh: the hull of the foot's outline at z = 0 and the rim's at
-    z = ``height`` (the plate's frame: origin at the foot's centre on the table)."""
+def plate_parts(p: PlateParams) -> list[trimesh.Trimesh]:
+    """The plate's convex parts in its own frame (origin at the floor's centre on the table): the
+    floor (``wall`` thick), then one wall piece per outline edge, from the floor's edge to the rim,
+    ``wall`` thick along z."""
     rim = outline(p)
-    pts = np.r_[np.c_[p.foot * rim, np.zeros(len(rim))], np.c_[rim, np.full(len(rim), p.height)]]
-    return trimesh.convex.convex_hull(pts)
+    foot = p.foot * rim
+    t = p.wall
+    parts = [trimesh.convex.convex_hull(np.r_[np.c_[foot, np.zeros(len(foot))], np.c_[foot, np.full(len(foot), t)]])]
+    for i in range(len(rim)):
+        j = (i + 1) % len(rim)
+        q = np.array([foot[i], foot[j], rim[j], rim[i]])
+        z = np.array([0.0, 0.0, p.height - t, p.height - t])
+        parts.append(trimesh.convex.convex_hull(np.r_[np.c_[q, z], np.c_[q, z + t]]))
+    return parts
+
+
+def plate_mesh(p: PlateParams) -> trimesh.Trimesh:
+    """The plate's parts as one mesh (for pictures and measurements; not watertight as a whole)."""
+    return trimesh.util.concatenate(plate_parts(p))
 
 
 class PlateProp(Prop):
@@ -94,22 +110,28 @@ class PlateProp(Prop):
     def __init__(self, params: PlateParams = PlateParams(), name: str = "plate") -> None:
         super().__init__(name)
         self.params = params
-        self.mesh = plate_mesh(params)
+        self.parts = plate_parts(params)
+        self.mesh = trimesh.util.concatenate(self.parts)
 
     def asset(self) -> str:
-        v = " ".join(f"{x:.6f}" for x in np.asarray(self.mesh.vertices).ravel())
-        f = " ".join(str(int(i)) for i in np.asarray(self.mesh.faces).ravel())
-        return f'<mesh name="plate" vertex="{v}" face="{f}"/>'
+        out = []
+        for k, m in enumerate(self.parts):
+            v = " ".join(f"{x:.6f}" for x in np.asarray(m.vertices).ravel())
+            f = " ".join(str(int(i)) for i in np.asarray(m.faces).ravel())
+            out.append(f'<mesh name="part{k}" vertex="{v}" face="{f}"/>')
+        return "".join(out)
 
     def worldbody(self, table: TableParams) -> str:
         p = self.params
         r, g, b, a = p.rgba
-        return (f'<body name="plate" pos="0.55 0 {table.height + 0.001:.4f}"><freejoint name="plate"/>'
-                f'<geom name="plate" type="mesh" mesh="plate" mass="{p.mass}" friction="{p.friction} 0.005 0.0001" '
-                f'rgba="{r} {g} {b} {a}" contype="1" conaffinity="3"/></body>')
+        density = p.mass / sum(m.volume for m in self.parts)  # the parts' masses by their volumes
+        geoms = "".join(f'<geom name="part{k}" type="mesh" mesh="part{k}" density="{density:.3f}" '
+                        f'friction="{p.friction} 0.005 0.0001" rgba="{r} {g} {b} {a}" contype="1" conaffinity="3"/>'
+                        for k in range(len(self.parts)))
+        return f'<body name="plate" pos="0.55 0 {table.height + 0.0005:.4f}"><freejoint name="plate"/>{geoms}</body>'
 
     def observed(self, model: mujoco.MjModel) -> ObjectSelector:
-        return ObjectSelector(geoms=(model.geom(self.scoped("plate")).id,))
+        return ObjectSelector(geoms=tuple(model.geom(self.scoped(f"part{k}")).id for k in range(len(self.parts))))
 
     def state_shapes(self, model: mujoco.MjModel) -> dict[str, tuple[int, ...]]:
         return {"plate": (7,)}
