@@ -44,6 +44,8 @@ class ScriptedDemonstrator:
     JOINT_TRANSIT: float | None = None
     #: Passed to :func:`policies.scripted.motion.plan_segment` (``local_ik``).
     LOCAL_IK = False
+    #: Passed to :func:`policies.scripted.motion.plan_segment` (``ik_at_gap``).
+    IK_AT_GAP = False
     #: Motion parameters a caller may change (``Class(env, name=value)``, ``lfd-demos record
     #: --params``): name -> (segment index, or a tuple of the segments it applies to, keyword
     #: argument of that segment's keyframe function). Unset ones keep the module's defaults, so
@@ -105,7 +107,8 @@ class ScriptedDemonstrator:
             # privileged: the full configuration (the demonstrator also reads the rope's state)
             self.plans.append(plan_segment(env.planning_model, env.data.qpos.copy(), target, gaps, kfs,
                                            env.control_dt, guard_refine=self.GUARD_REFINE,
-                                           joint_transit=self.JOINT_TRANSIT, local_ik=self.LOCAL_IK))
+                                           joint_transit=self.JOINT_TRANSIT, local_ik=self.LOCAL_IK,
+                                           ik_at_gap=self.IK_AT_GAP))
             self._step = 0
             self.segment_started = True
         q = self.plans[-1].joints[self._step]

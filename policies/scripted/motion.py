@@ -119,7 +119,7 @@ def _interp_pose(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, gaps_start: dict[str, float],
                  keyframes: list[Keyframe], dt: float, guard_refine: bool = False,
-                 joint_transit: float | None = None, local_ik: bool = False) -> SegmentPlan:
+                 joint_transit: float | None = None, local_ik: bool = False, ik_at_gap: bool = False) -> SegmentPlan:
     """Joint targets that move both grippers through ``keyframes`` at the control period ``dt``.
 
     Args:
@@ -148,6 +148,11 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
             2.5 rad of the right forearm's roll within 0.3 s while it carried the hem, the tool
             8 cm off the path, the cloth pulled out of the pinch). Off by default: the shipped
             demonstrations were recorded without it.
+        ik_at_gap: solve each keyframe's collision-aware IK with the fingers at that keyframe's
+            gripper gaps instead of at their opening in ``qpos``. A gripper opened wide in ``qpos``
+            reaches 4.5 cm to each side, so a keyframe that brings nearly closed pads close to the
+            table, level (the plate's rim), was refused for the open pads' collision. Off by
+            default: the shipped demonstrations were recorded without it.
 
     Raises:
         ValueError: if a keyframe pose cannot be reached within 1 cm.
@@ -174,6 +179,10 @@ def plan_segment(model: mujoco.MjModel, qpos: np.ndarray, q_start: np.ndarray, g
             full = kin.data.qpos.copy()
             for a in robot.ARMS:
                 full[kin.qadr[a]] = q_cur[a]
+                if ik_at_gap:
+                    gap = kf.gaps.get(a, gap_cur[a])
+                    for name in robot.finger_joint_names(a):
+                        full[model.joint(name).qposadr[0]] = gap / 2
             res = solve_ik(model, pose, arm, init_q=q_cur[arm], qpos=full, d_safe=kf.d_safe, restarts=3)
             err = float(np.max(res.report.pos_err))
             if err > _IK_TOL:  # a harder pose: more random restarts
