@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"comma-separated sections ({','.join(SECTIONS)})")
     s.add_argument("--quick", action="store_true", help="fewer repetitions (smoke test)")
     s.set_defaults(func=_speed)
-    from benchmarks import divergence, evalset, evaluate, leaderboard, noise, perturbation, rl, select_demo, shirt, soak, tie
+    from benchmarks import divergence, evalset, evaluate, leaderboard, noise, perturbation, plate, rl, select_demo, shirt, soak, tie
 
     tie.add_parser(sub)
     perturbation.add_parser(sub)
@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     leaderboard.add_parser(sub)
     rl.add_parser(sub)
     shirt.add_parser(sub)
+    plate.add_parser(sub)
     return p
 
 

@@ -48,6 +48,8 @@ class VariantBench:
         success_word: the table's column of successes (e.g. ``folded``).
         judged: a sentence saying how success is judged.
         noun: the variant in the table's title (e.g. ``shirt size``).
+        env_kwargs: ``env_kwargs(variant)``: the env's arguments for a variant (default
+            ``{key: variant}``).
     """
 
     command: str
@@ -61,6 +63,11 @@ class VariantBench:
     success_word: str
     judged: str
     noun: str
+    env_kwargs: Callable[[str], dict[str, Any]] | None = None
+
+    def kwargs_of(self, variant: str) -> dict[str, Any]:
+        """The env's arguments for ``variant``."""
+        return {self.key: variant} if self.env_kwargs is None else self.env_kwargs(variant)
 
 
 def save_frame(rgb: np.ndarray, path: Path) -> None:
@@ -97,7 +104,7 @@ def run_trial(bench: VariantBench, job: dict[str, Any]) -> dict[str, Any]:
         rec.update(success=False, steps=0, end="policy_error", cause="policy_error", missed=[],
                    error="".join(traceback.format_exception_only(type(e), e)).strip()[-500:], wall_s=0.0)
         return rec
-    env = gym.make(bench.task, **{bench.key: job[bench.key]}, obs_mode="state" if privileged else "pointcloud",
+    env = gym.make(bench.task, **bench.kwargs_of(job[bench.key]), obs_mode="state" if privileged else "pointcloud",
                    disable_env_checker=True)
     try:
         obs, info = env.reset(seed=job["seed"])

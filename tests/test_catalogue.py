@@ -16,7 +16,7 @@ from policies.scripted import demonstrators
 def test_every_declared_task_is_registered_in_order_with_its_limit():
     ids = catalogue.ids()
     assert ids == lfd_env.registered_tasks() == ["OverhandKnot-v0", "FigureEightKnot-v0", "DoubleOverhandKnot-v0",
-                                                 "SquareKnot-v0", "CloveHitch-v0", "ShirtFold-v0"]
+                                                 "SquareKnot-v0", "CloveHitch-v0", "ShirtFold-v0", "PlatePick-v0"]
     for s in catalogue.specs():
         reg = gym.spec(s.id)
         assert reg.entry_point == s.entry_point and reg.max_episode_steps == s.max_episode_steps

@@ -249,7 +249,7 @@ def test_every_stored_run_still_reads():
             assert rows and all("task" in r for r in rows), folder
             if (folder / "selection.json").exists():  # an lfd-bench select-demo run
                 assert json.loads((folder / "selection.json").read_text())["rows"], folder
-            elif rows[0]["task"] == "ShirtFold-v0":  # an lfd-bench shirt run, with its table
+            elif rows[0]["task"] in ("ShirtFold-v0", "PlatePick-v0"):  # an lfd-bench shirt or plate run, with its table
                 summary = json.loads((folder / "table.json").read_text())["summary"]
                 assert sum(r["trials"] for r in summary.values()) == len(rows), folder
             else:

@@ -88,9 +88,12 @@ def test_documented_shapes_are_real(task):
     (key,) = set(obs) - {"points", "robot"}
     n = len(env.physics.rope_bodies)
     doc = type(env).__doc__
-    # a fixed count, or ``(n, 3)`` with each size's count listed (the shirt's)
-    assert f"``{key}`` float32 ``({n}, 3)``" in doc or (f"``{key}`` float32 ``(n, 3)``" in doc and re.search(rf"\b{n}\b", doc))
-    assert obs[key].shape == (n, 3)
+    if n == 0:  # a rigid object's pose
+        assert obs[key].shape == (7,) and f"``{key}`` float32 ``(7,)``" in doc
+    else:
+        # a fixed count, or ``(n, 3)`` with each size's count listed (the shirt's)
+        assert f"``{key}`` float32 ``({n}, 3)``" in doc or (f"``{key}`` float32 ``(n, 3)``" in doc and re.search(rf"\b{n}\b", doc))
+        assert obs[key].shape == (n, 3)
     assert "is_success" in info
     env.close()
 

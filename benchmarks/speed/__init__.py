@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 #: Submodules of benchmarks.speed, in the order they run and appear in the report.
-SECTIONS = ("env", "shirt", "topology", "registration", "trajopt", "agent")
+SECTIONS = ("env", "shirt", "plate", "topology", "registration", "trajopt", "agent")
 
 
 @dataclass

@@ -4,3 +4,4 @@
 from lfd_env.tasks import knots  # noqa: E402,F401
 from lfd_env.tasks import clove  # noqa: E402,F401
 from lfd_env.tasks import shirt  # noqa: E402,F401
+from lfd_env.tasks import plate  # noqa: E402,F401

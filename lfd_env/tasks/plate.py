@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from lfd_env import robot
+from lfd_env.catalogue import TaskSpec, task
 from lfd_env.env import LfdEnv
 from lfd_env.props.plate import PlateParams, PlateProp
 from lfd_env.scene import SceneSpec
@@ -30,19 +31,28 @@ PLATES: dict[str, PlateParams] = {
     "oval": PlateParams(shape="oval", length=0.24, width=0.30),
     "rect": PlateParams(shape="rect", length=0.22, width=0.28),
 }
-#: m ahead of the robot's base (the plate's centre), drawn uniformly; and sideways either way.
-PLACE_X = (0.47, 0.53)
-PLACE_Y = 0.03
-#: deg either way about the vertical.
-MAX_YAW = 15.0
+#: Where the plate's centre is drawn, uniformly, by ``placement``: (x range ahead of the robot's
+#: base (m), y either way (m), yaw either way (deg)). ``wide``: the placement test, twice the
+#: demonstration's range.
+PLACEMENTS: dict[str, tuple[tuple[float, float], float, float]] = {
+    "default": ((0.47, 0.53), 0.03, 15.0),
+    "wide": ((0.44, 0.56), 0.06, 30.0),
+}
 LIFT_MIN = 0.10  # m, the plate's lowest point above the table top
 STEADY_SPEED = 0.02  # m/s
 STEADY_SPIN = 0.2  # rad/s
 STEADY_TIME = 1.0  # s
 
 
+@task(TaskSpec("PlatePick-v0", 300, demos="plate_pick.h5", tags=("rigid",)))
 class PlatePickEnv(LfdEnv):
     """Pick a dinner plate up off the table with both grippers.
+
+    ## Action Space
+    As the knot tasks (:class:`lfd_env.tasks.knots.KnotEnv`): ``pd_joint_pos`` (default)
+    ``Box(-1, 1, (16,))`` mapped onto the joint ranges [left arm 7, left gripper gap, right arm 7,
+    right gripper gap], ``pd_joint_delta_pos`` and ``pd_ee_delta_pose`` (``Box(-1, 1, (14,))``).
+    NaN, infinite or wrongly shaped actions raise ``ValueError``.
 
     ## Observation Space
     ``Dict``: ``points`` float32 ``(obs_points, 3)``: the plate's pixels in the head camera's depth
@@ -53,28 +63,30 @@ class PlatePickEnv(LfdEnv):
     1 on success (see the module), else 0.
 
     ## Starting State
-    The plate lies flat, its centre uniformly within :data:`PLACE_X` and +-:data:`PLACE_Y`,
-    turned by up to :data:`MAX_YAW`. The plate has no ``perturb`` option (its placement varies).
+    The plate lies flat, its centre and yaw drawn uniformly within the ``placement``'s ranges
+    (:data:`PLACEMENTS`). The plate has no ``perturb`` option (its placement varies).
 
     ## Episode End
     Terminates on success; truncated by the time limit or by a physics error.
 
     ## Arguments
-    ``plate``: a name of :data:`PLATES` (default ``"round"``, the demonstration's); the rest as
-    :class:`lfd_env.env.LfdEnv`.
+    ``plate``: a name of :data:`PLATES` (default ``"round"``, the demonstration's); ``placement``:
+    ``"default"`` or ``"wide"`` (:data:`PLACEMENTS`); the rest as :class:`lfd_env.env.LfdEnv`.
 
     ## Version History
     v0: initial release.
     """
 
-    def __init__(self, plate: str = "round", **kwargs: Any) -> None:
+    def __init__(self, plate: str = "round", placement: str = "default", **kwargs: Any) -> None:
         if plate not in PLATES:
             raise ValueError(f"unknown plate {plate!r}; plates: {sorted(PLATES)}")
-        self.plate = plate
+        if placement not in PLACEMENTS:
+            raise ValueError(f"unknown placement {placement!r}; placements: {sorted(PLACEMENTS)}")
+        self.plate, self.placement = plate, placement
         self.plate_params = PLATES[plate]
         self._steady_since: float | None = None
         super().__init__(**kwargs)
-        self._init_kwargs["plate"] = plate
+        self._init_kwargs.update(plate=plate, placement=placement)
         self._plate_body = self.model.body("plate/plate").id
         self._plate_geoms = set(self.selector.geoms)
         self._pads = {a: {self.model.geom(f"{a[0]}_gripper_{s}_pad_col").id for s in "lr"} for a in robot.ARMS}
@@ -89,8 +101,9 @@ class PlatePickEnv(LfdEnv):
         return super().reset(seed=seed, options=options)
 
     def _layout(self, rng: np.random.Generator) -> None:
-        x, y = rng.uniform(*PLACE_X), rng.uniform(-PLACE_Y, PLACE_Y)
-        yaw = np.deg2rad(rng.uniform(-MAX_YAW, MAX_YAW))
+        xs, ys, yaw_max = PLACEMENTS[self.placement]
+        x, y = rng.uniform(*xs), rng.uniform(-ys, ys)
+        yaw = np.deg2rad(rng.uniform(-yaw_max, yaw_max))
         q = self._qadr
         self.data.qpos[q:q + 3] = (x, y, self.spec_scene.table.height + 0.0005)  # the base's xy is the world's
         self.data.qpos[q + 3:q + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))

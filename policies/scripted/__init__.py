@@ -11,7 +11,7 @@ import importlib
 from typing import Callable
 
 #: The modules holding a task's demonstrator (importing one declares it).
-MODULES = ("overhand", "figure_eight", "double_overhand", "square_knot", "clove_hitch", "shirt_fold")
+MODULES = ("overhand", "figure_eight", "double_overhand", "square_knot", "clove_hitch", "shirt_fold", "plate_pick")
 
 _DEMONSTRATORS: dict[str, str] = {}
 
