@@ -4,7 +4,7 @@
 - :class:`PoleProp`: a vertical pole fixed to the table (the clove hitch's);
 - :class:`ClothProp`: a T-shirt, a 2-D shell (:mod:`lfd_env.props.cloth`; ShirtFold-v0's);
 - :class:`PlateProp`: a rigid dinner plate with a free joint, round, oval or rect
-  (:mod:`lfd_env.props.plate`; no task uses it yet);
+  (:mod:`lfd_env.props.plate`; PlatePick-v0's);
 - :class:`MjcfProp`: any fixed object given as MJCF (tests, experiments).
 """
 
