@@ -238,7 +238,7 @@ def add_parser(sub: Any, bench: VariantBench, help_text: str, description: str, 
     from benchmarks import args as argtypes
     from policies.cli_types import json_object
 
-    def variants(text: str) -> list[str]:
+    def variant_list(text: str) -> list[str]:
         names = [s.strip() for s in text.split(",") if s.strip()]
         bad = [s for s in names if s not in bench.variants]
         if bad or not names:
@@ -249,7 +249,7 @@ def add_parser(sub: Any, bench: VariantBench, help_text: str, description: str, 
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default="agent", help="agent, oracle, replay, random or package.module:Class")
     p.add_argument("--kwargs", type=json_object, default=None, metavar="JSON", help="the policy's arguments")
-    p.add_argument(f"--{bench.key}s", dest="variants", type=variants, default=list(bench.variants),
+    p.add_argument(f"--{bench.key}s", dest="variants", type=variant_list, default=list(bench.variants),
                    help=f"e.g. {','.join(bench.variants)} (default)")
     p.add_argument("--trials", type=argtypes.integer(1), default=20, help=f"layouts per {bench.key} (default 20)")
     p.add_argument("--base-seed", type=argtypes.integer(0), default=base_seed)

@@ -43,7 +43,7 @@ def test_single_pass_cloud_is_bit_identical_to_two_passes(task_env, size):
     cam = HeadCamera(env.model, CameraParams(width=size[0], height=size[1]))
     try:
         states = _states(task)
-        assert len(states) >= 4
+        assert len(states) >= 2  # every segment's start and the end (the plate's one segment: 2)
         for i, state in enumerate(states):
             env.set_state(state)
             base = env.physics.base_inv()
