@@ -107,7 +107,8 @@ class PlatePickEnv(LfdEnv):
         q = self._qadr
         self.data.qpos[q:q + 3] = (x, y, self.spec_scene.table.height + 0.0005)  # the base's xy is the world's
         self.data.qpos[q + 3:q + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
-        self.data.qvel[self.model.joint("plate/plate").dofadr[0]:][:6] = 0.0
+        v = self.model.joint("plate/plate").dofadr[0]
+        self.data.qvel[v:v + 6] = 0.0
 
     def holding(self) -> dict[str, bool]:
         """Which grippers have both pads on the plate now."""
